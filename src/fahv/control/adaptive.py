@@ -1,0 +1,19 @@
+"""Sigma-modified adaptive laws (37), (39), (41), (43) as a compiled kernel (SPEC 4.5)."""
+
+from __future__ import annotations
+
+from numba import njit
+
+__all__ = ["adaptive_law"]
+
+
+@njit(cache=True)
+def adaptive_law(theta, phi, e, beta, sigma, theta_prior, dtheta):
+    """theta_k' = beta_k e_k phi_k(x_k) - sigma_k (theta_k - theta0_k), written into ``dtheta``.
+
+    Equations (37) (k = gamma), (39) (alpha), (41) (q) and (43) (V); ``theta_prior`` is the
+    paper's theta'_k (a constant for every rule).
+    """
+    be = beta * e
+    for i in range(theta.shape[0]):
+        dtheta[i] = be * phi[i] - sigma * (theta[i] - theta_prior)

@@ -1,0 +1,235 @@
+"""``fahv reproduce``: the paper's simulation study (SPEC section 5).
+
+Runs the paper scenario for the uncertainty cases nominal, plus30 and minus30 with each controller
+preset, writes the paper's Fig. 3 and Fig. 4 (PNG and PDF), a metrics table (Markdown and CSV),
+the time histories and a short report that states where the model data come from.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+from typing import Callable, Sequence
+
+from fahv.control.settings import controller_preset
+from fahv.sim.bounds import check_bounds
+from fahv.sim.results import atomic_write, _jsonable
+from fahv.sim.run import simulate
+from fahv.sim.scenario import Scenario, paper_scenario
+from fahv.vehicle.parameters import VehicleParameters, default_parameters
+
+__all__ = ["reproduce_paper", "STUDY_CASES", "metrics_table_rows", "PROVENANCE_TEXT"]
+
+STUDY_CASES = ("nominal", "plus30", "minus30")
+STUDY_PRESETS = ("default", "full-scaled", "paper")
+
+PROVENANCE_TEXT = (
+    "Model data: the rigid lift, drag and moment coefficients, the thrust polynomial, S, cbar, zT "
+    "and the atmosphere are the public curve-fit set; m, Iyy and the modal data are literature "
+    "values not checked against the primary table; the canard and flexible-coupling coefficients "
+    "are SUBSTITUTES (the published values of the paper's reference [3] could not be obtained), "
+    "calibrated so that the paper's initial state is an exact trim (SPEC 2.2). Results therefore "
+    "show this controller on this substitute model, not the paper's exact vehicle."
+)
+
+_TABLE_COLUMNS = [
+    ("preset", "preset", None), ("case", "case", None), ("status", "status", None),
+    ("max |e_V| (ft/s)", "max_abs_e_V", 1.0), ("max |e_V| >10 s", "max_abs_e_V_settled", 1.0),
+    ("RMS e_V >10 s", "rms_e_V_settled", 1.0),
+    ("max |e_h| (ft)", "max_abs_e_h", 1.0), ("max |e_h| >10 s", "max_abs_e_h_settled", 1.0),
+    ("RMS e_h >10 s", "rms_e_h_settled", 1.0),
+    ("max |alpha err| >10 s (deg)", "max_abs_alpha_error_settled", 180 / math.pi),
+    ("max |gamma err| >10 s (deg)", "max_abs_gamma_error_settled", 180 / math.pi),
+    ("phi range", ("phi_min", "phi_max"), 1.0),
+    ("delta_e range (deg)", ("delta_e_min", "delta_e_max"), 180 / math.pi),
+    ("alpha range (deg)", ("alpha_min", "alpha_max"), 180 / math.pi),
+    ("q range (deg/s)", ("q_min", "q_max"), 180 / math.pi),
+    ("eta1 range", ("eta1_min", "eta1_max"), 1.0),
+    ("t saturated >10 s (s)", ("time_sat_phi_settled", "time_sat_delta_e_settled"), None),
+    ("final e_V", "final_e_V", 1.0), ("final e_h", "final_e_h", 1.0),
+    ("simulated (s)", "simulated_time", 1.0), ("wall (s)", "wall_time", 1.0),
+    ("bounds met", "bounds_met", None),
+]
+
+
+def _fmt(v) -> str:
+    if isinstance(v, str):
+        return v
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "-"
+    a = abs(v)
+    if a != 0 and (a < 1e-3 or a >= 1e5):
+        return f"{v:.3e}"
+    return f"{v:.4g}"
+
+
+def metrics_table_rows(records: Sequence[dict]) -> tuple[list[str], list[list]]:
+    """Header and rows (raw values) of the metrics table for a list of run records."""
+    header = [c[0] for c in _TABLE_COLUMNS]
+    rows = []
+    for rec in records:
+        m = rec["metrics"]
+        row = []
+        for _, key, scale in _TABLE_COLUMNS:
+            if key in ("preset", "case"):
+                row.append(rec[key])
+            elif key == "status":
+                row.append(m["status"])
+            elif key == "bounds_met":
+                row.append(all(b["ok"] for b in rec["bounds"]))
+            elif isinstance(key, tuple) and scale is None:
+                row.append(m[key[0]] + m[key[1]])
+            elif isinstance(key, tuple):
+                row.append(f"[{_fmt(m[key[0]] * scale)}, {_fmt(m[key[1]] * scale)}]")
+            else:
+                row.append(m.get(key, math.nan) * scale if scale else m.get(key))
+        rows.append(row)
+    return header, rows
+
+
+def _markdown_table(header, rows) -> str:
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for r in rows:
+        out.append("| " + " | ".join(_fmt(v) for v in r) + " |")
+    return "\n".join(out)
+
+
+def reproduce_paper(out_dir: str | Path = "results/paper", *, presets: Sequence[str] = STUDY_PRESETS,
+                    cases: Sequence[str] = STUDY_CASES, vehicle: VehicleParameters | None = None,
+                    scenario: Scenario | None = None, formats: Sequence[str] = ("parquet",),
+                    progress: Callable[[str], None] | None = None) -> dict:
+    """Run the paper study and write figures, tables, time histories and a report.
+
+    Parameters
+    ----------
+    out_dir : path
+        Output folder.
+    presets : sequence of str
+        Controller presets; the figures are drawn for each, the first is the headline.
+    cases : sequence of str
+        Uncertainty cases.
+    vehicle : VehicleParameters, optional
+        Nominal parameter set (default: shipped set).
+    scenario : Scenario, optional
+        Default: the paper scenario; its ``uncertainty`` is replaced by each case.
+    formats : sequence of str
+        Time-history formats (parquet, csv, mat).
+    progress : callable, optional
+        Called with a line of text after each run.
+
+    Returns
+    -------
+    dict
+        ``records`` (per run: preset, case, metrics, bounds, message) and ``files`` written.
+    """
+    from fahv.plots import figure_states, figure_tracking, save_figure
+    import csv
+    import io
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    vehicle = vehicle or default_parameters()
+    base = scenario or paper_scenario()
+    records = []
+    files: list[Path] = []
+    t_start = time.perf_counter()
+    for preset in presets:
+        ctrl = controller_preset(preset)
+        results = {}
+        for case in cases:
+            sc = base.replace(uncertainty=case)
+            r = simulate(vehicle, ctrl, sc)
+            results[case] = r
+            bounds = check_bounds(r.metrics, case)
+            rec = {"preset": preset, "case": case, "metrics": r.metrics, "bounds": bounds,
+                   "message": r.message}
+            records.append(rec)
+            files += list(r.save(out / "runs", formats=formats, stem=f"{preset}_{case}").values())
+            if progress:
+                ok = all(b["ok"] for b in bounds)
+                progress(f"{preset:12s} {case:8s} {r.status:14s} wall {r.wall_time:6.2f} s  "
+                         f"max|e_h|>10s {r.metrics['max_abs_e_h_settled']:.3g} ft  "
+                         f"max|e_V|>10s {r.metrics['max_abs_e_V_settled']:.3g} ft/s  "
+                         f"bounds {'met' if ok else 'NOT met'}")
+        suffix = "" if preset == presets[0] else f"_{preset}"
+        title = f"controller preset '{preset}'"
+        files += save_figure(figure_tracking(results, title=title), out / f"fig3{suffix}")
+        files += save_figure(figure_states(results, title=title), out / f"fig4{suffix}")
+
+    header, rows = metrics_table_rows(records)
+    md_table = _markdown_table(header, rows)
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(header)
+    for row in rows:
+        w.writerow(row)
+    with atomic_write(out / "metrics.csv", "w") as fh:
+        fh.write(buf.getvalue())
+    with atomic_write(out / "metrics.md", "w") as fh:
+        fh.write(md_table + "\n")
+    files += [out / "metrics.csv", out / "metrics.md"]
+    report = _report_text(records, md_table, vehicle, base, presets,
+                          time.perf_counter() - t_start)
+    with atomic_write(out / "report.md", "w") as fh:
+        fh.write(report)
+    with atomic_write(out / "summary.json", "w") as fh:
+        json.dump(_jsonable({"records": records, "provenance": PROVENANCE_TEXT}), fh, indent=2)
+    files += [out / "report.md", out / "summary.json"]
+    return {"records": records, "files": files}
+
+
+def _report_text(records, md_table, vehicle, scenario, presets, wall) -> str:
+    lines = [
+        "# Paper study: adaptive IT2 fuzzy output-feedback control of the FAHV",
+        "",
+        "Liu, Pu, Yi, *Adaptive Type-2 Fuzzy Output Feedback Control for Flexible Air-breathing "
+        "Hypersonic Vehicles*, simulation study (SPEC section 5) reproduced by `fahv reproduce`.",
+        "",
+        "## Model data",
+        "",
+        PROVENANCE_TEXT,
+        "",
+        f"Parameter set: `{vehicle.name}` from `{vehicle.source}`.",
+        "",
+        "## Scenario",
+        "",
+        f"V0 = {scenario.initial_state.V} ft/s, h0 = {scenario.initial_state.h} ft; commands "
+        f"+{scenario.commands.V_step} ft/s and +{scenario.commands.h_step} ft through second-order "
+        f"prefilters (omega_n = {scenario.prefilters.V_omega} rad/s); {scenario.duration} s, "
+        f"RK4 step {scenario.dt} s; uncertainty cases: 0 % and +/-30 % in every T, D, L, M "
+        "coefficient (the controller uses the nominal values).",
+        "",
+        "## Measures",
+        "",
+        md_table,
+        "",
+        "## Bounds (controller issue) per run",
+        "",
+    ]
+    for rec in records:
+        bad = [b for b in rec["bounds"] if not b["ok"]]
+        head = f"- **{rec['preset']} / {rec['case']}**: "
+        if not bad:
+            lines.append(head + "all bounds met.")
+        else:
+            lines.append(head + "not met: " + "; ".join(
+                f"{b['name']} = {_fmt(b['value'])} {b['unit']} (bound {_fmt(b['limit'])})"
+                for b in bad))
+        if rec["message"]:
+            lines.append(f"  - stopped: {rec['message']}")
+    lines += [
+        "",
+        "## Figures",
+        "",
+        f"`fig3.png`/`fig3.pdf` and `fig4.png`/`fig4.pdf`: preset `{presets[0]}`; the other presets "
+        "as `fig3_<preset>` and `fig4_<preset>`. Time histories: `runs/<preset>_<case>.*` with a "
+        "JSON summary of each run (full configuration included).",
+        "",
+        f"Total wall time of the study: {wall:.1f} s.",
+        "",
+    ]
+    return "\n".join(lines)

@@ -1,0 +1,361 @@
+"""Vehicle parameter sets: schema, TOML loading with validation, and the flat array the kernels read.
+
+A parameter set is data (SPEC section 2.2). :class:`VehicleParameters` is a frozen dataclass holding
+every coefficient of equations (7)-(11) plus the mass, geometry, atmosphere and structural data of
+equations (1)-(6). The compiled kernels read the same numbers from a flat ``float64`` array whose
+layout is fixed by :data:`LAYOUT`; the index constants (``I_M``, ``I_CL_A`` ...) are generated from
+it so that the layout has one source of truth.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+__all__ = [
+    "VehicleParameters",
+    "ParameterError",
+    "LAYOUT",
+    "PARAMETER_NAMES",
+    "AERO_COEFFICIENTS",
+    "default_parameters",
+    "load_parameters",
+    "N_PARAMS",
+]
+
+
+class ParameterError(ValueError):
+    """A parameter file or value is invalid; the message names the key and what was expected."""
+
+
+# (toml group, name, length, lower bound, unit/description). length 0 = scalar, 9 = 3x3 matrix.
+# lower bound: "pos" strictly positive, "nonneg" >= 0, None unrestricted.
+_SCHEMA: list[tuple[str, str, int, str | None, str]] = [
+    ("vehicle", "m", 0, "pos", "mass per unit span, slug/ft"),
+    ("vehicle", "Iyy", 0, "pos", "pitch inertia per unit span, slug ft^2/ft"),
+    ("vehicle", "S", 0, "pos", "reference area per unit span, ft^2/ft"),
+    ("vehicle", "cbar", 0, "pos", "mean aerodynamic chord, ft"),
+    ("vehicle", "zT", 0, None, "thrust moment arm, ft"),
+    ("vehicle", "g", 0, "pos", "gravitational acceleration, ft/s^2"),
+    ("atmosphere", "rho0", 0, "pos", "density at h0, slug/ft^3"),
+    ("atmosphere", "h0", 0, None, "reference altitude, ft"),
+    ("atmosphere", "hs", 0, "pos", "density scale height, ft"),
+    ("structure", "zeta", 3, "nonneg", "modal damping ratios"),
+    ("structure", "omega", 3, "pos", "modal natural frequencies, rad/s"),
+    ("thrust", "CT_phi_a3", 0, None, "1/rad^3"),
+    ("thrust", "CT_phi_a2", 0, None, "1/rad^2"),
+    ("thrust", "CT_phi_a", 0, None, "1/rad"),
+    ("thrust", "CT_phi_0", 0, None, "-"),
+    ("thrust", "CT_a3", 0, None, "1/rad^3"),
+    ("thrust", "CT_a2", 0, None, "1/rad^2"),
+    ("thrust", "CT_a", 0, None, "1/rad"),
+    ("thrust", "CT_0", 0, None, "-"),
+    ("thrust", "CT_eta", 3, None, "per unit modal coordinate"),
+    ("lift", "CL_a", 0, None, "1/rad"),
+    ("lift", "CL_de", 0, None, "1/rad"),
+    ("lift", "CL_0", 0, None, "-"),
+    ("lift", "CL_dc", 0, None, "1/rad"),
+    ("lift", "CL_eta", 3, None, "per unit modal coordinate"),
+    ("drag", "CD_a2", 0, None, "1/rad^2"),
+    ("drag", "CD_a", 0, None, "1/rad"),
+    ("drag", "CD_de2", 0, None, "1/rad^2"),
+    ("drag", "CD_de", 0, None, "1/rad"),
+    ("drag", "CD_0", 0, None, "-"),
+    ("drag", "CD_dc2", 0, None, "1/rad^2"),
+    ("drag", "CD_dc", 0, None, "1/rad"),
+    ("drag", "CD_eta", 3, None, "per unit modal coordinate"),
+    ("moment", "CM_a2", 0, None, "1/rad^2"),
+    ("moment", "CM_a", 0, None, "1/rad"),
+    ("moment", "CM_0", 0, None, "-"),
+    ("moment", "CM_de", 0, None, "1/rad"),
+    ("moment", "CM_dc", 0, None, "1/rad"),
+    ("moment", "CM_eta", 3, None, "per unit modal coordinate"),
+    ("generalized_forces", "N_a2", 3, None, "1/rad^2"),
+    ("generalized_forces", "N_a", 3, None, "1/rad"),
+    ("generalized_forces", "N_de", 3, None, "1/rad"),
+    ("generalized_forces", "N_dc", 3, None, "1/rad"),
+    ("generalized_forces", "N_0", 3, None, "-"),
+    ("generalized_forces", "N_eta", 9, None, "3x3, row i = mode i"),
+]
+
+# Groups whose coefficients the "x % aerodynamic uncertainty" of SPEC 2.3 perturbs (T, D, L, M).
+_AERO_GROUPS = ("thrust", "lift", "drag", "moment")
+AERO_COEFFICIENTS: tuple[str, ...] = tuple(n for g, n, *_ in _SCHEMA if g in _AERO_GROUPS)
+
+# Groups that are documentation only (accepted in a file, not used by the equations).
+_INFO_GROUPS = {"canard", "flexible_coupling", "provenance", "meta"}
+
+
+def _build_layout() -> dict[str, slice]:
+    layout: dict[str, slice] = {}
+    i = 0
+    for _, name, n, *_ in _SCHEMA:
+        k = max(n, 1)
+        layout[name] = slice(i, i + k)
+        i += k
+    layout["k_ec"] = slice(i, i + 1)  # derived: -CL_de/CL_dc of the nominal set
+    return layout
+
+
+LAYOUT: dict[str, slice] = _build_layout()
+N_PARAMS: int = LAYOUT["k_ec"].stop
+PARAMETER_NAMES: tuple[str, ...] = tuple(n for _, n, *_ in _SCHEMA)
+
+# Flat-array index constants, e.g. I_M, I_CL_A, I_CT_ETA (first element of a vector). Kernels import
+# these; numba freezes module-level ints as compile-time constants.
+for _name, _sl in LAYOUT.items():
+    globals()["I_" + _name.upper()] = _sl.start
+del _name, _sl
+
+
+def _as_value(group: str, name: str, n: int, raw: Any, source: str) -> float | tuple:
+    key = f"{group}.{name}"
+    if n == 0:
+        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+            raise ParameterError(
+                f"{source}: key '{key}' must be a number, got {type(raw).__name__} {raw!r}"
+            )
+        return float(raw)
+    if n == 9:
+        ok = (
+            isinstance(raw, list)
+            and len(raw) == 3
+            and all(isinstance(r, list) and len(r) == 3 for r in raw)
+        )
+        if not ok:
+            raise ParameterError(f"{source}: key '{key}' must be a 3x3 list of numbers, got {raw!r}")
+        flat = [v for r in raw for v in r]
+    else:
+        if not isinstance(raw, list):
+            raise ParameterError(
+                f"{source}: key '{key}' must be a list of {n} numbers, got {type(raw).__name__} {raw!r}"
+            )
+        if len(raw) != n:
+            raise ParameterError(
+                f"{source}: key '{key}' must have length {n}, got length {len(raw)}"
+            )
+        flat = list(raw)
+    for v in flat:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ParameterError(f"{source}: key '{key}' must hold numbers only, got {v!r}")
+    return tuple(float(v) for v in flat)
+
+
+def _check_bound(key: str, value: float | tuple, bound: str | None, source: str) -> None:
+    vals = value if isinstance(value, tuple) else (value,)
+    for v in vals:
+        if not math.isfinite(v):
+            raise ParameterError(f"{source}: key '{key}' must be finite, got {v!r}")
+        if bound == "pos" and not v > 0:
+            raise ParameterError(f"{source}: key '{key}' must be > 0 (physical), got {v!r}")
+        if bound == "nonneg" and not v >= 0:
+            raise ParameterError(f"{source}: key '{key}' must be >= 0, got {v!r}")
+
+
+@dataclass(frozen=True)
+class VehicleParameters:
+    """A complete FAHV parameter set (SPEC section 2.2).
+
+    Attributes
+    ----------
+    values : Mapping[str, float | tuple]
+        Every coefficient by name (see :data:`PARAMETER_NAMES`); vectors are tuples of 3 floats,
+        ``N_eta`` a row-major tuple of 9 floats.
+    name : str
+        Short name of the set, shown in reports.
+    provenance : Mapping[str, str]
+        Where each group of numbers comes from (group name -> text).
+    source : str
+        The file the set was read from, or a description.
+    perturbation : Mapping[str, float]
+        The relative coefficient errors applied to a nominal set (empty for a nominal set).
+    k_ec : float
+        Elevator-to-canard gearing, ``delta_c = k_ec * delta_e``, computed as ``-CL_de/CL_dc`` from the
+        **nominal** coefficients (kept when the set is perturbed).
+    """
+
+    values: Mapping[str, Any]
+    name: str = "custom"
+    provenance: Mapping[str, str] = field(default_factory=dict)
+    source: str = "<in memory>"
+    perturbation: Mapping[str, float] = field(default_factory=dict)
+    k_ec: float = float("nan")
+
+    def __post_init__(self) -> None:
+        missing = [n for n in PARAMETER_NAMES if n not in self.values]
+        if missing:
+            raise ParameterError(f"{self.source}: missing keys {missing}")
+        unknown = [n for n in self.values if n not in LAYOUT or n == "k_ec"]
+        if unknown:
+            raise ParameterError(
+                f"{self.source}: unknown parameter names {unknown}; allowed: {list(PARAMETER_NAMES)}"
+            )
+        if math.isnan(self.k_ec):
+            cl_dc = self.values["CL_dc"]
+            k_ec = 0.0 if cl_dc == 0.0 else -self.values["CL_de"] / cl_dc
+            object.__setattr__(self, "k_ec", float(k_ec))
+
+    def __getitem__(self, name: str) -> Any:
+        if name == "k_ec":
+            return self.k_ec
+        return self.values[name]
+
+    def to_array(self) -> np.ndarray:
+        """The flat ``float64`` array read by the compiled kernels (layout :data:`LAYOUT`)."""
+        p = np.empty(N_PARAMS)
+        for name in PARAMETER_NAMES:
+            p[LAYOUT[name]] = self.values[name]
+        p[LAYOUT["k_ec"]] = self.k_ec
+        return p
+
+    def replace(self, **changes: Any) -> "VehicleParameters":
+        """A copy with some coefficients changed, e.g. ``params.replace(m=300.0)``.
+
+        ``k_ec`` is recomputed from the new values unless given explicitly.
+        """
+        k_ec = changes.pop("k_ec", float("nan"))
+        values = dict(self.values)
+        for key, val in changes.items():
+            if key not in values:
+                raise ParameterError(
+                    f"unknown parameter '{key}'; allowed: {list(PARAMETER_NAMES)} or k_ec"
+                )
+            n = _length(key)
+            group = _group(key)
+            if n == 0:
+                raw = val.item() if isinstance(val, np.generic) else val
+            else:
+                try:
+                    flat = [v.item() if isinstance(v, np.generic) else v for v in np.ravel(val)]
+                except (TypeError, ValueError):
+                    flat = val
+                # a 3x3 matrix may be given nested or flat (row-major)
+                raw = [flat[3 * i:3 * i + 3] for i in range(3)] if n == 9 and len(flat) == 9 \
+                    else flat
+            val = _as_value(group, key, n, raw, "replace()")
+            _check_bound(f"{group}.{key}", val, _bound(key), "replace()")
+            values[key] = val
+        return dataclasses.replace(self, values=values, k_ec=k_ec, name=self.name + "*")
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain dictionary (for JSON reports)."""
+        out = {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.values.items()}
+        out["k_ec"] = self.k_ec
+        return out
+
+
+def _length(name: str) -> int:
+    for _, n, k, *_ in _SCHEMA:
+        if n == name:
+            return k
+    raise KeyError(name)
+
+
+def _bound(name: str) -> str | None:
+    for _, n, _, b, _ in _SCHEMA:
+        if n == name:
+            return b
+    raise KeyError(name)
+
+
+def _group(name: str) -> str:
+    for g, n, *_ in _SCHEMA:
+        if n == name:
+            return g
+    raise KeyError(name)
+
+
+def parameters_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", name: str | None = None
+                         ) -> VehicleParameters:
+    """Validate a nested mapping with the layout of ``fahv-parameters.toml`` and build the set."""
+    groups = {g for g, *_ in _SCHEMA}
+    for g, content in data.items():
+        if g not in groups and g not in _INFO_GROUPS:
+            raise ParameterError(
+                f"{source}: unknown group '[{g}]'; allowed: {sorted(groups | _INFO_GROUPS)}"
+            )
+        if g in groups and not isinstance(content, Mapping):
+            raise ParameterError(f"{source}: '[{g}]' must be a table")
+    values: dict[str, Any] = {}
+    for g in groups:
+        table = data.get(g)
+        if table is None:
+            raise ParameterError(f"{source}: missing group '[{g}]'")
+        known = {n for gg, n, *_ in _SCHEMA if gg == g}
+        for key in table:
+            if key not in known:
+                raise ParameterError(
+                    f"{source}: unknown key '{g}.{key}'; allowed in [{g}]: {sorted(known)}"
+                )
+    for g, n, k, bound, _ in _SCHEMA:
+        table = data[g]
+        if n not in table:
+            raise ParameterError(f"{source}: missing key '{g}.{n}'")
+        val = _as_value(g, n, k, table[n], source)
+        _check_bound(f"{g}.{n}", val, bound, source)
+        values[n] = val
+    meta = data.get("meta", {})
+    prov = dict(data.get("provenance", {}))
+    return VehicleParameters(
+        values=values,
+        name=name or str(meta.get("name", Path(source).stem)),
+        provenance=prov,
+        source=source,
+    )
+
+
+def load_parameters(path: str | Path) -> VehicleParameters:
+    """Load and validate a parameter set from a TOML file laid out like ``fahv-parameters.toml``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+
+    Returns
+    -------
+    VehicleParameters
+
+    Raises
+    ------
+    ParameterError
+        On an unknown or missing key, a wrong type, a wrong vector length or a non-physical value;
+        the message names the key and what was expected.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ParameterError(f"parameter file not found: {path}")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{path}: not valid TOML ({exc})") from exc
+    return parameters_from_dict(data, source=str(path))
+
+
+def default_parameters() -> VehicleParameters:
+    """The default parameter set shipped with the package (SPEC 2.2), with its provenance.
+
+    The rigid aerodynamic and thrust coefficients are the public curve-fit set; m, Iyy and the modal
+    data are literature values; the canard and flexible-coupling coefficients are **substitutes**.
+    """
+    ref = resources.files("fahv") / "data" / "fahv-parameters.toml"
+    with resources.as_file(ref) as p:
+        params = load_parameters(p)
+    return dataclasses.replace(params, name="default (substitute canard and flexible coupling)")
+
+
+def rigid_variant(params: VehicleParameters | None = None) -> VehicleParameters:
+    """The rigid reference variant of SPEC 2.2: m = 300, Iyy = 5e5, k_ec = 0, no bending coupling."""
+    p = params or default_parameters()
+    zeros3 = (0.0, 0.0, 0.0)
+    out = p.replace(m=300.0, Iyy=5e5, CT_eta=zeros3, CL_eta=zeros3, CD_eta=zeros3, CM_eta=zeros3,
+                    N_a2=zeros3, N_a=zeros3, N_de=zeros3, N_dc=zeros3, N_0=zeros3,
+                    N_eta=(0.0,) * 9, k_ec=0.0)
+    return dataclasses.replace(out, name="rigid variant")
