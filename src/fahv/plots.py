@@ -7,6 +7,7 @@ PNG and PDF atomically. Angles are shown in degrees.
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -142,7 +143,8 @@ def figure_error_envelope(t: np.ndarray, e_V: np.ndarray, e_h: np.ndarray, *,
     with plt.rc_context(paper_style()):
         fig, ax = plt.subplots(1, 2, figsize=(7.0, 2.6), sharex=True)
         for a, e, lab in ((ax[0], e_V, "$e_V$ (ft/s)"), (ax[1], e_h, "$e_h$ (ft)")):
-            with np.errstate(all="ignore"):
+            with np.errstate(all="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
                 lo, hi = np.nanmin(e, axis=0), np.nanmax(e, axis=0)
                 p5, p95 = np.nanpercentile(e, 5, axis=0), np.nanpercentile(e, 95, axis=0)
             a.fill_between(t, lo, hi, color="#9bb7d4", alpha=0.6, lw=0, label="min-max")

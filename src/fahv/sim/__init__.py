@@ -1,0 +1,7 @@
+"""Closed-loop simulation: scenarios, the compiled closed loop, runs and results."""
+
+from fahv.sim.run import prepare, simulate
+from fahv.sim.results import SimulationResult
+from fahv.sim.scenario import Scenario, load_scenario, paper_scenario
+
+__all__ = ["simulate", "prepare", "SimulationResult", "Scenario", "paper_scenario", "load_scenario"]

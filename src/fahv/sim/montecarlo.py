@@ -1,0 +1,459 @@
+"""Monte Carlo robustness studies: seeded draws of the truth model, batch runs, resume, Dask.
+
+Run ``i`` of a study with seed ``S`` uses its own seed ``run_seed = SeedSequence([S, i])``, from
+which it draws the coefficient errors (SPEC 2.3), and as options the initial-state offsets and the
+initial adaptive weights; so every run can be re-simulated on its own (:meth:`MonteCarloResult.rerun`)
+and a study's results do not depend on the batch size, the resume points or the scheduler.
+
+Batches run in parallel through :func:`fahv.sim.closed_loop.integrate_batch` (``numba.prange`` over
+runs, the same compiled kernels as a single run). Each finished batch is saved atomically in
+``<out>/batches/``; running the same study again continues from what was finished.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from fahv.config import ConfigError, to_mapping
+from fahv.control.settings import ControllerSettings
+from fahv.sim import closed_loop as cl
+from fahv.sim.bounds import check_bounds
+from fahv.sim.results import _jsonable, atomic_write, atomic_write_via, metrics_from_raw
+from fahv.sim.run import _resolve, prepare, simulate
+from fahv.sim.scenario import Scenario
+from fahv.vehicle.envelope import envelope_message
+from fahv.vehicle.eom import STATE_NAMES
+from fahv.vehicle.parameters import VehicleParameters
+from fahv.vehicle.uncertainty import (UNCERTAINTY_CASES, apply_perturbation, net_direct_lift,
+                                      uncertainty_case)
+
+__all__ = ["MonteCarloStudy", "MonteCarloResult", "run_monte_carlo", "run_seed"]
+
+#: Diagnostic channels kept for every run (for the error-envelope figure).
+TRACE_CHANNELS = ("e_V", "e_h")
+
+
+def run_seed(study_seed: int, index: int) -> int:
+    """The seed of run ``index`` of a study seeded ``study_seed`` (independent of batching)."""
+    return int(np.random.SeedSequence([study_seed, index]).generate_state(1, dtype=np.uint32)[0])
+
+
+@dataclass(frozen=True)
+class MonteCarloStudy:
+    """What a Monte Carlo study draws and how it runs.
+
+    Attributes
+    ----------
+    n_runs : int
+        Number of runs.
+    uncertainty : str
+        ``random30`` (each coefficient element its own draw in [-0.3, 0.3]) or a fixed named case.
+    seed : int
+        Study seed; run ``i`` uses :func:`run_seed` ``(seed, i)``.
+    initial_offsets : mapping
+        Plant state name -> half-width of a uniform offset added to the initial state
+        (e.g. ``{"V": 20.0, "h": 100.0, "alpha": 0.002}``); empty for none.
+    random_theta0 : bool
+        Draw theta(0) per run (from the run seed) instead of from the scenario's seed.
+    trace_dt : float
+        Spacing of the stored e_V, e_h traces, s (a multiple of the scenario's dt).
+    batch_size : int
+        Runs per compiled batch (and per saved file / Dask task).
+    """
+
+    n_runs: int = 100
+    uncertainty: str = "random30"
+    seed: int = 0
+    initial_offsets: Mapping[str, float] = field(default_factory=dict)
+    random_theta0: bool = False
+    trace_dt: float = 0.5
+    batch_size: int = 20
+
+    def __post_init__(self) -> None:
+        if self.n_runs < 1:
+            raise ConfigError(f"n_runs = {self.n_runs} must be >= 1")
+        if self.uncertainty not in UNCERTAINTY_CASES:
+            raise ConfigError(f"uncertainty = {self.uncertainty!r}; allowed: {list(UNCERTAINTY_CASES)}")
+        if self.batch_size < 1:
+            raise ConfigError(f"batch_size = {self.batch_size} must be >= 1")
+        if self.seed < 0:
+            raise ConfigError(f"seed = {self.seed} must be >= 0")
+        for k, v in self.initial_offsets.items():
+            if k not in STATE_NAMES:
+                raise ConfigError(f"unknown initial-state offset {k!r}; allowed: {list(STATE_NAMES)}")
+            if not (isinstance(v, (int, float)) and v >= 0 and math.isfinite(v)):
+                raise ConfigError(f"initial offset of {k!r} must be a finite number >= 0, got {v!r}")
+
+
+def draw_run(study: MonteCarloStudy, index: int, vehicle: VehicleParameters,
+             controller: ControllerSettings, scenario: Scenario, sizes: tuple[int, ...]):
+    """The random inputs of one run: (truth parameters, initial offsets, theta0 or None)."""
+    rs = run_seed(study.seed, index)
+    truth = apply_perturbation(vehicle, uncertainty_case(study.uncertainty, rs))
+    rng = np.random.default_rng([rs, 1])
+    offsets = {k: float(rng.uniform(-w, w)) for k, w in sorted(study.initial_offsets.items())}
+    theta0 = controller.theta0(rs, sizes) if study.random_theta0 else None
+    return truth, offsets, theta0
+
+
+def _run_batch(vehicle, controller, scenario, study, indices) -> dict[str, np.ndarray]:
+    """Integrate the runs ``indices`` as one compiled batch (also the Dask task)."""
+    base = prepare(vehicle, controller, scenario)
+    runs = []
+    for i in indices:
+        truth, offsets, theta0 = draw_run(study, i, vehicle, controller, scenario, base.theta_sizes)
+        runs.append(prepare(vehicle, controller, scenario, truth=truth, initial_offset=offsets,
+                            theta0=theta0))
+    R = len(runs)
+    z0 = np.stack([r.z0 for r in runs])
+    p_truth = np.stack([r.p_truth for r in runs])
+    sc = scenario
+    decim = int(round(study.trace_dt / sc.dt))
+    n_out = sc.n_steps // decim + 2
+    out_t = np.zeros((R, n_out))
+    sel = np.array([cl.DIAG_NAMES.index(n) for n in TRACE_CHANNELS], dtype=np.int64)
+    out_d = np.zeros((R, n_out, sel.size))
+    metrics = np.zeros((R, cl.N_METRICS))
+    status = np.zeros(R, dtype=np.int64)
+    steps = np.zeros(R, dtype=np.int64)
+    code = np.zeros(R, dtype=np.int64)
+    z_final = np.zeros_like(z0)
+    cl.integrate_batch(z0, sc.dt, sc.n_steps, decim, p_truth, base.p_nom, base.c, base.fz,
+                       base.env, out_t, out_d, sel, metrics, status, steps, code, z_final)
+    ndl = np.array([net_direct_lift(r.truth) for r in runs])
+    return {"index": np.asarray(indices, dtype=np.int64), "metrics": metrics, "status": status,
+            "steps": steps, "env_code": code, "z_final": z_final, "trace_t": out_t,
+            "trace": out_d, "net_direct_lift": ndl}
+
+
+def _savez(path, arrays: dict) -> None:
+    with open(path, "wb") as fh:
+        np.savez(fh, **arrays)
+
+
+def _study_hash(vehicle, controller, scenario, study) -> str:
+    blob = json.dumps(_jsonable({
+        "vehicle": vehicle.as_dict(), "controller": to_mapping(controller),
+        "scenario": to_mapping(scenario),
+        "study": {k: v for k, v in to_mapping(study).items() if k != "n_runs"},
+    }), sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+@dataclass
+class MonteCarloResult:
+    """Per-run measures, traces and the study configuration.
+
+    Attributes
+    ----------
+    runs : list of dict
+        One record per run: ``run``, ``run_seed``, ``status``, ``message``, every measure,
+        ``net_direct_lift`` and ``success`` (all bounds of the controller issue met).
+    trace_t : ndarray (samples,)
+        Times of the stored traces.
+    traces : dict
+        ``"e_V"``, ``"e_h"`` -> (runs, samples) arrays (NaN after a stopped run's end).
+    """
+
+    runs: list
+    trace_t: np.ndarray
+    traces: dict
+    study: MonteCarloStudy
+    vehicle: VehicleParameters
+    controller: ControllerSettings
+    scenario: Scenario
+    wall_time: float = math.nan
+    out_dir: Path | None = None
+
+    def to_dataframe(self):
+        """The per-run table as a pandas DataFrame (one row per run)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.runs)
+
+    @property
+    def success_rate(self) -> float:
+        return float(np.mean([r["success"] for r in self.runs]))
+
+    def summary(self) -> dict:
+        """Success rate and percentiles (min, 5, 50, 95, max) of each measure."""
+        df = self.to_dataframe()
+        out: dict[str, Any] = {"n_runs": len(df), "success_rate": self.success_rate,
+                               "completed_rate": float(np.mean(df["status"] == "completed")),
+                               "percentiles": {}}
+        for col in df.columns:
+            if col in ("run", "run_seed") or df[col].dtype.kind not in "fi":
+                continue
+            v = df[col].to_numpy(dtype=float)
+            v = v[np.isfinite(v)]
+            if v.size:
+                out["percentiles"][col] = dict(zip(("min", "p5", "p50", "p95", "max"),
+                                                   map(float, np.percentile(v, [0, 5, 50, 95, 100]))))
+        out["failed_bounds"] = {}
+        for r in self.runs:
+            for name in r["failed_bounds"]:
+                out["failed_bounds"][name] = out["failed_bounds"].get(name, 0) + 1
+        ndl = df["net_direct_lift"].to_numpy()
+        out["net_direct_lift_positive_rate"] = float(np.mean(ndl > 0))
+        return out
+
+    def worst_run(self) -> int:
+        """Index of the worst run: stopped runs first, then the largest ratio measure/bound."""
+        def score(r):
+            if r["status"] != "completed":
+                return (1, -r["simulated_time"])
+            return (0, max(r["max_abs_e_h_settled"] / 3.0, r["max_abs_e_V_settled"] / 1.5,
+                           r["max_abs_e_h"] / 5.0, r["max_abs_e_V"] / 2.0))
+        return int(max(self.runs, key=score)["run"])
+
+    def rerun(self, index: int, **scenario_changes):
+        """Re-simulate run ``index`` alone with full time histories (same draws)."""
+        sc = self.scenario.replace(**scenario_changes) if scenario_changes else self.scenario
+        base = prepare(self.vehicle, self.controller, sc)
+        truth, offsets, theta0 = draw_run(self.study, index, self.vehicle, self.controller, sc,
+                                          base.theta_sizes)
+        return simulate(self.vehicle, self.controller, sc, truth=truth, initial_offset=offsets,
+                        theta0=theta0)
+
+
+def _records(batch: dict, study: MonteCarloStudy, scenario: Scenario) -> list[dict]:
+    recs = []
+    for k, i in enumerate(batch["index"]):
+        st = int(batch["status"][k])
+        m = metrics_from_raw(batch["metrics"][k], scenario.dt, None, st)
+        trace = batch["trace"][k]
+        finite = np.isfinite(batch["trace_t"][k])
+        if finite.any():
+            last = np.flatnonzero(finite)[-1]
+            m["final_e_V"] = float(trace[last, 0])
+            m["final_e_h"] = float(trace[last, 1])
+        msg = ""
+        if st != cl.STATUS_OK:
+            t_stop = int(batch["steps"][k]) * scenario.dt
+            what = envelope_message(int(batch["env_code"][k])) if st == cl.STATUS_ENVELOPE \
+                else "non-finite value"
+            msg = f"stopped at t = {t_stop:.3f} s: {what}"
+        bounds = check_bounds(m, study.uncertainty)
+        rec = {"run": int(i), "run_seed": run_seed(study.seed, int(i)), "message": msg,
+               "net_direct_lift": float(batch["net_direct_lift"][k])}
+        rec.update(m)
+        rec["success"] = all(b["ok"] for b in bounds)
+        rec["failed_bounds"] = [b["name"] for b in bounds if not b["ok"]]
+        recs.append(rec)
+    return recs
+
+
+def run_monte_carlo(n_runs: int = 100, *, uncertainty: str = "random30", seed: int = 0,
+                    vehicle: VehicleParameters | str | None = None,
+                    controller: ControllerSettings | str | None = None,
+                    scenario: Scenario | str | None = None,
+                    initial_offsets: Mapping[str, float] | None = None,
+                    random_theta0: bool = False, batch_size: int = 20, trace_dt: float = 0.5,
+                    out_dir: str | Path | None = None, scheduler: str | Any | None = None,
+                    progress: bool | Callable[[int, int], None] = True) -> MonteCarloResult:
+    """Run a Monte Carlo robustness study of the closed loop.
+
+    Parameters
+    ----------
+    n_runs : int
+        Number of runs.
+    uncertainty : str
+        ``random30`` (default) or a fixed named case (then only the offsets/theta0 vary).
+    seed : int
+        Study seed.
+    vehicle, controller, scenario
+        As for :func:`fahv.sim.simulate` (default: shipped set, ``default`` preset, paper scenario).
+    initial_offsets : mapping, optional
+        State name -> half-width of a uniform initial offset.
+    random_theta0 : bool
+        Draw the initial adaptive weights per run.
+    batch_size : int
+        Runs per compiled batch / saved file / Dask task.
+    trace_dt : float
+        Spacing of the stored e_V, e_h traces (s).
+    out_dir : path, optional
+        Where finished batches are kept; a second call with the same study continues from them.
+        Without it nothing is saved and nothing is resumed.
+    scheduler : str or dask.distributed.Client, optional
+        Address of a Dask scheduler (or a client): batches run as Dask tasks there. Default: the
+        local machine.
+    progress : bool or callable
+        A tqdm progress bar with ETA (``True``), none (``False``) or ``callback(done, total)``.
+
+    Returns
+    -------
+    MonteCarloResult
+    """
+    vehicle, controller, scenario = _resolve(vehicle, controller, scenario)
+    study = MonteCarloStudy(n_runs=n_runs, uncertainty=uncertainty, seed=seed,
+                            initial_offsets=dict(initial_offsets or {}), random_theta0=random_theta0,
+                            trace_dt=trace_dt, batch_size=batch_size)
+    ratio = study.trace_dt / scenario.dt
+    if abs(ratio - round(ratio)) > 1e-9 * ratio or ratio < 1:
+        raise ConfigError(f"trace_dt = {trace_dt} must be a whole multiple of dt = {scenario.dt}")
+    batches = [list(range(s, min(s + batch_size, n_runs))) for s in range(0, n_runs, batch_size)]
+    done: dict[int, dict] = {}
+    bdir = None
+    if out_dir is not None:
+        out = Path(out_dir)
+        bdir = out / "batches"
+        bdir.mkdir(parents=True, exist_ok=True)
+        h = _study_hash(vehicle, controller, scenario, study)
+        meta = out / "study.json"
+        if meta.exists():
+            old = json.loads(meta.read_text())
+            if old.get("hash") != h:
+                raise ConfigError(
+                    f"{out} holds a different study (hash {old.get('hash')} != {h}); use a new "
+                    "--out folder or delete it to start again")
+        with atomic_write(meta, "w") as fh:
+            json.dump(_jsonable({"hash": h, "study": to_mapping(study),
+                                 "controller": to_mapping(controller),
+                                 "scenario": to_mapping(scenario),
+                                 "vehicle": vehicle.name}), fh, indent=2)
+        for k, idx in enumerate(batches):
+            f = bdir / f"batch_{idx[0]:06d}_{len(idx):04d}.npz"
+            if f.exists():
+                with np.load(f) as data:
+                    done[k] = {n: data[n] for n in data.files}
+    todo = [k for k in range(len(batches)) if k not in done]
+
+    bar = None
+    if progress is True:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=n_runs, initial=sum(len(batches[k]) for k in done), unit="run",
+                   desc="Monte Carlo", smoothing=0.1)
+    cb = progress if callable(progress) else None
+    n_done = sum(len(batches[k]) for k in done)
+
+    def _finish(k, res):
+        nonlocal n_done
+        if bdir is not None:
+            f = bdir / f"batch_{batches[k][0]:06d}_{len(batches[k]):04d}.npz"
+            atomic_write_via(f, lambda tmp: _savez(tmp, res))
+        done[k] = res
+        n_done += len(batches[k])
+        if bar is not None:
+            bar.update(len(batches[k]))
+        if cb is not None:
+            cb(n_done, n_runs)
+
+    t0 = time.perf_counter()
+    try:
+        if scheduler is None:
+            for k in todo:
+                _finish(k, _run_batch(vehicle, controller, scenario, study, batches[k]))
+        else:
+            from dask.distributed import Client, as_completed
+
+            client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+            try:
+                futs = {client.submit(_run_batch, vehicle, controller, scenario, study, batches[k],
+                                      pure=False, key=f"fahv-mc-{k}-{time.time_ns()}"): k
+                        for k in todo}
+                for fut in as_completed(futs):
+                    _finish(futs[fut], fut.result())
+            finally:
+                if client is not scheduler:
+                    client.close()
+    finally:
+        if bar is not None:
+            bar.close()
+    wall = time.perf_counter() - t0
+
+    runs: list[dict] = []
+    traces = {n: [] for n in TRACE_CHANNELS}
+    trace_t = None
+    for k in range(len(batches)):
+        res = done[k]
+        runs += _records(res, study, scenario)
+        for j, n in enumerate(TRACE_CHANNELS):
+            traces[n].append(res["trace"][:, :, j])
+        if trace_t is None:
+            rows = res["trace_t"]
+            trace_t = rows[np.argmax(np.isfinite(rows).sum(axis=1))]
+    traces = {n: np.concatenate(v, axis=0) for n, v in traces.items()}
+    return MonteCarloResult(runs=runs, trace_t=trace_t, traces=traces, study=study,
+                            vehicle=vehicle, controller=controller, scenario=scenario,
+                            wall_time=wall, out_dir=Path(out_dir) if out_dir else None)
+
+
+def write_report(result: MonteCarloResult, out_dir: str | Path, *, worst_history: bool = True
+                 ) -> list[Path]:
+    """Per-run table (Parquet, CSV), summary (JSON, Markdown) and figures of a study."""
+    from fahv.plots import (figure_error_envelope, figure_histograms, figure_states,
+                            figure_tracking, save_figure)
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files: list[Path] = []
+    df = result.to_dataframe()
+    df_out = df.copy()
+    df_out["failed_bounds"] = df_out["failed_bounds"].map(lambda v: "; ".join(v))
+    atomic_write_via(out / "runs.parquet", lambda tmp: df_out.to_parquet(tmp, index=False))
+    atomic_write_via(out / "runs.csv", lambda tmp: df_out.to_csv(tmp, index=False))
+    files += [out / "runs.parquet", out / "runs.csv"]
+    summ = result.summary()
+    summ["wall_time"] = result.wall_time
+    summ["worst_run"] = result.worst_run()
+    summ["study"] = to_mapping(result.study)
+    summ["controller"] = result.controller.name
+    summ["scenario"] = result.scenario.name
+    summ["model_data"] = ("public curve fit with SUBSTITUTE canard and flexible-coupling "
+                          "coefficients (SPEC 2.2)")
+    with atomic_write(out / "summary.json", "w") as fh:
+        json.dump(_jsonable(summ), fh, indent=2)
+    lines = [f"# Monte Carlo study: {len(df)} runs, uncertainty {result.study.uncertainty}, "
+             f"seed {result.study.seed}", "",
+             f"Controller `{result.controller.name}`, scenario `{result.scenario.name}`. Model data: "
+             "public curve fit with **substitute** canard and flexible-coupling coefficients.", "",
+             f"- success rate (all bounds of the controller issue met): "
+             f"{100 * summ['success_rate']:.1f} %",
+             f"- completed inside the envelope: {100 * summ['completed_rate']:.1f} %",
+             f"- runs with net direct lift CL_de + k_ec CL_dc > 0: "
+             f"{100 * summ['net_direct_lift_positive_rate']:.1f} %",
+             f"- worst run: {summ['worst_run']}",
+             f"- wall time: {result.wall_time:.1f} s", ""]
+    if summ["failed_bounds"]:
+        lines += ["Bounds missed (runs): " + ", ".join(f"{k}: {v}" for k, v in
+                                                     summ["failed_bounds"].items()), ""]
+    lines += ["| measure | min | 5 % | 50 % | 95 % | max |", "|---|---|---|---|---|---|"]
+    for name, p in summ["percentiles"].items():
+        lines.append(f"| {name} | " + " | ".join(f"{p[k]:.4g}" for k in
+                                               ("min", "p5", "p50", "p95", "max")) + " |")
+    with atomic_write(out / "summary.md", "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+    files += [out / "summary.json", out / "summary.md"]
+
+    worst = result.worst_run()
+    files += save_figure(figure_error_envelope(result.trace_t, result.traces["e_V"],
+                                               result.traces["e_h"], worst=worst),
+                         out / "error_envelope")
+    deg = 180 / math.pi
+    cols = {"max |e_h| >10 s (ft)": df["max_abs_e_h_settled"],
+            "max |e_V| >10 s (ft/s)": df["max_abs_e_V_settled"],
+            "max |e_h| (ft)": df["max_abs_e_h"], "max |e_V| (ft/s)": df["max_abs_e_V"],
+            "max |alpha err| >10 s (deg)": df["max_abs_alpha_error_settled"] * deg,
+            "max |gamma err| >10 s (deg)": df["max_abs_gamma_error_settled"] * deg}
+    limits = {"max |e_h| >10 s (ft)": 3.0, "max |e_V| >10 s (ft/s)": 1.5, "max |e_h| (ft)": 5.0,
+              "max |e_V| (ft/s)": 2.0, "max |alpha err| >10 s (deg)": 0.25,
+              "max |gamma err| >10 s (deg)": 0.05}
+    files += save_figure(figure_histograms(cols, limits=limits), out / "histograms")
+    if worst_history:
+        r = result.rerun(worst)
+        title = f"worst run {worst} ({r.status})"
+        files += save_figure(figure_tracking({f"run {worst}": r}, title=title),
+                             out / "worst_run_tracking")
+        files += save_figure(figure_states({f"run {worst}": r}, title=title),
+                             out / "worst_run_states")
+    return files
