@@ -99,7 +99,10 @@ def reproduce(
     from fahv.sim.scenario import paper_scenario
     from fahv.vehicle.parameters import load_parameters
 
+    from fahv.sim.results import check_formats
+
     try:
+        check_formats(fmt)
         vehicle = load_parameters(params) if params else None
         sc = paper_scenario(duration=duration) if duration else paper_scenario()
         _out.print(f"fahv reproduce -> {out}  (model data: public curve fit with SUBSTITUTE canard "
@@ -134,7 +137,10 @@ def simulate(
     from fahv.sim.scenario import load_scenario
     from fahv.vehicle.parameters import load_parameters
 
+    from fahv.sim.results import check_formats
+
     try:
+        check_formats(fmt)
         sc = load_scenario(scenario)
         changes = {k: v for k, v in (("uncertainty", uncertainty), ("seed", seed),
                                      ("duration", duration)) if v is not None}

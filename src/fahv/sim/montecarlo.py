@@ -270,8 +270,12 @@ def run_monte_carlo(n_runs: int = 100, *, uncertainty: str = "random30", seed: i
         ``random30`` (default) or a fixed named case (then only the offsets/theta0 vary).
     seed : int
         Study seed.
-    vehicle, controller, scenario
-        As for :func:`fahv.sim.simulate` (default: shipped set, ``default`` preset, paper scenario).
+    vehicle : VehicleParameters or path, optional
+        Nominal parameter set (default: the shipped set), as for :func:`fahv.sim.simulate`.
+    controller : ControllerSettings, preset name or path, optional
+        Default: the ``default`` preset.
+    scenario : Scenario, ``"paper"`` or path, optional
+        Default: the paper scenario (its uncertainty is replaced by the study's draws).
     initial_offsets : mapping, optional
         State name -> half-width of a uniform initial offset.
     random_theta0 : bool

@@ -193,11 +193,7 @@ class SimulationResult:
         dict
             Format -> path written.
         """
-        allowed = {"parquet", "csv", "mat"}
-        formats = list(formats)
-        bad = [f for f in formats if f not in allowed]
-        if bad:
-            raise ValueError(f"unknown result format(s) {bad}; allowed: {sorted(allowed)}")
+        formats = check_formats(formats)
         out_dir = Path(out_dir)
         written: dict[str, Path] = {}
         df = self.to_dataframe()
@@ -223,6 +219,18 @@ class SimulationResult:
             json.dump(_jsonable(self.summary()), fh, indent=2)
         written["json"] = p
         return written
+
+
+RESULT_FORMATS = ("parquet", "csv", "mat")
+
+
+def check_formats(formats: Iterable[str]) -> list[str]:
+    """Validate time-history format names (before a long run, not after it)."""
+    formats = list(formats)
+    bad = [f for f in formats if f not in RESULT_FORMATS]
+    if bad:
+        raise ValueError(f"unknown result format(s) {bad}; allowed: {list(RESULT_FORMATS)}")
+    return formats
 
 
 def _jsonable(obj: Any) -> Any:

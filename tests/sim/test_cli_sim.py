@@ -1,0 +1,61 @@
+"""The simulate, reproduce and montecarlo commands (short versions)."""
+
+import json
+
+from typer.testing import CliRunner
+
+from fahv.cli import app
+
+runner = CliRunner()
+
+
+def test_simulate_prints_measures_and_saves(tmp_path):
+    res = runner.invoke(app, ["simulate", "--duration", "5", "--uncertainty", "plus30",
+                              "--out", str(tmp_path), "--format", "csv", "--format", "mat"])
+    assert res.exit_code == 0, res.output
+    assert "max_abs_e_h" in res.output and "completed" in res.output
+    assert (tmp_path / "run.csv").exists() and (tmp_path / "run.mat").exists()
+    summary = json.loads((tmp_path / "run.json").read_text())
+    assert summary["config"]["scenario"]["uncertainty"] == "plus30"
+
+
+def test_simulate_stopped_run_exits_1_with_diagnostic():
+    res = runner.invoke(app, ["simulate", "--controller", "paper", "--duration", "10"])
+    assert res.exit_code == 1
+    assert "run stopped: left the envelope at t =" in res.output
+
+
+def test_simulate_bad_input_one_line_error():
+    res = runner.invoke(app, ["simulate", "--uncertainty", "plus40"])
+    assert res.exit_code == 2
+    assert "error: key 'uncertainty' = 'plus40'; allowed" in res.output
+    res = runner.invoke(app, ["simulate", "--controller", "nosuch"])
+    assert res.exit_code == 2 and "neither a preset" in res.output
+    res = runner.invoke(app, ["simulate", "--duration", "5", "--format", "xlsx"])
+    assert res.exit_code == 2 and "unknown result format" in res.output
+
+
+def test_reproduce_short(tmp_path):
+    res = runner.invoke(app, ["reproduce", "--out", str(tmp_path), "--duration", "12"])
+    assert res.exit_code == 0, res.output
+    for name in ("fig3.png", "fig3.pdf", "fig4.png", "fig4.pdf", "fig3_paper.png",
+                 "metrics.csv", "metrics.md", "report.md", "summary.json"):
+        assert (tmp_path / name).exists(), name
+    report = (tmp_path / "report.md").read_text()
+    assert "SUBSTITUTES" in report
+    assert "paper / nominal" in report and "stopped: left the envelope" in report
+    assert len((tmp_path / "metrics.csv").read_text().splitlines()) == 1 + 9
+
+
+def test_montecarlo_short(tmp_path):
+    args = ["montecarlo", "--runs", "3", "--seed", "2", "--out", str(tmp_path), "--duration",
+            "8", "--batch-size", "2", "--offset", "V=10"]
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    assert "success rate" in res.output
+    for name in ("runs.parquet", "runs.csv", "summary.json", "summary.md", "error_envelope.png",
+                 "histograms.png", "worst_run_tracking.png"):
+        assert (tmp_path / name).exists(), name
+    res = runner.invoke(app, ["montecarlo", "--runs", "2", "--offset", "V:10", "--out",
+                              str(tmp_path / "x")])
+    assert res.exit_code == 2 and "must be NAME=VALUE" in res.output
