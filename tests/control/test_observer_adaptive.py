@@ -68,7 +68,7 @@ def test_adaptive_law_learns_a_constant_F_from_a_wrong_theta0():
     """x' = F + u, u = -k e - theta^T phi(x) + xdot_d, theta' = beta e phi - sigma theta (eq. 37 form):
     the fuzzy estimate theta^T phi converges to the constant F."""
     F = 2.0
-    sys_ = grid_system([(-1.5, 1.5)], n_sets=3, sigma_ratio=0.6, lower_ratio=0.7)
+    sys_ = grid_system([(-1.5, 1.5)], n_sets=3, width=0.6, sigma_ratio=0.7)
     kinds, mf, rules = sys_.packed()
     M = rules.shape[0]
     theta = np.random.default_rng(1).uniform(-1, 1, M) - 1.0   # wrong theta(0)

@@ -106,7 +106,8 @@ class FuzzyPremises:
 
     x_V = x_gamma = x_alpha = [V, alpha_hat], x_q = [V, alpha_hat, gamma_hat] (SPEC 4.1). Each input
     has ``n_sets`` interval type-2 Gaussian sets with uncertain standard deviation, centred evenly
-    over its range; upper sigma = ``sigma_ratio`` x spacing, lower sigma = ``lower_ratio`` x upper.
+    over its range; upper sigma = ``width`` x spacing, lower sigma = ``sigma_ratio`` x upper (the
+    names of :func:`fahv.fuzzy.system.grid_system`).
     The ranges cover the manoeuvre with margin (V 7846 -> 8846 ft/s, alpha 0.02-0.03 rad).
     """
 
@@ -114,8 +115,8 @@ class FuzzyPremises:
     alpha_range: tuple[float, float] = (-0.02, 0.08)       # rad
     gamma_range: tuple[float, float] = (-0.03, 0.03)       # rad
     n_sets: int = 3
-    sigma_ratio: float = 0.6
-    lower_ratio: float = 0.7
+    width: float = 0.6
+    sigma_ratio: float = 0.7
     type_reduction: str = "exact"
 
     def __post_init__(self) -> None:
@@ -125,8 +126,8 @@ class FuzzyPremises:
                 raise ConfigError(f"key 'fuzzy.{name}' = [{lo}, {hi}] must have lower < upper")
         if not 1 <= self.n_sets <= 9:
             raise ConfigError(f"key 'fuzzy.n_sets' = {self.n_sets} is outside the allowed range [1, 9]")
-        check_range("fuzzy.sigma_ratio", self.sigma_ratio, 0.0, lo_open=True)
-        check_range("fuzzy.lower_ratio", self.lower_ratio, 0.0, 1.0, lo_open=True)
+        check_range("fuzzy.width", self.width, 0.0, lo_open=True)
+        check_range("fuzzy.sigma_ratio", self.sigma_ratio, 0.0, 1.0, lo_open=True)
         if self.type_reduction not in TYPE_REDUCTION_METHODS:
             raise ConfigError(f"key 'fuzzy.type_reduction' = {self.type_reduction!r}; allowed: "
                               f"{list(TYPE_REDUCTION_METHODS)}")

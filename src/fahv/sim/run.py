@@ -84,10 +84,10 @@ def premise_arrays(controller: ControllerSettings) -> tuple:
     from fahv.fuzzy.system import grid_system
 
     fz = controller.fuzzy
-    two = grid_system([fz.V_range, fz.alpha_range], n_sets=fz.n_sets,
-                      sigma_ratio=fz.sigma_ratio, lower_ratio=fz.lower_ratio)
+    two = grid_system([fz.V_range, fz.alpha_range], n_sets=fz.n_sets, width=fz.width,
+                      sigma_ratio=fz.sigma_ratio)
     three = grid_system([fz.V_range, fz.alpha_range, fz.gamma_range], n_sets=fz.n_sets,
-                        sigma_ratio=fz.sigma_ratio, lower_ratio=fz.lower_ratio)
+                        width=fz.width, sigma_ratio=fz.sigma_ratio)
     return (*two.packed(), *three.packed())
 
 
