@@ -135,10 +135,12 @@ def figure_states(results: Mapping[str, object], *, title: str | None = None,
 
 
 def figure_error_envelope(t: np.ndarray, e_V: np.ndarray, e_h: np.ndarray, *,
-                          worst: int | None = None, note: str | None = SUBSTITUTE_NOTE):
+                          worst: int | None = None, title: str | None = None,
+                          worst_label: str | None = None, note: str | None = SUBSTITUTE_NOTE):
     """Envelope (min/max and 5-95 % band) of the V and h tracking errors over Monte Carlo runs.
 
-    ``e_V``, ``e_h`` are (runs, samples) arrays (NaN after a run stopped).
+    ``e_V``, ``e_h`` are (runs, samples) arrays (NaN after a run stopped); ``worst`` is a row
+    index drawn on top.
     """
     with plt.rc_context(paper_style()):
         fig, ax = plt.subplots(1, 2, figsize=(7.0, 2.6), sharex=True)
@@ -150,10 +152,13 @@ def figure_error_envelope(t: np.ndarray, e_V: np.ndarray, e_h: np.ndarray, *,
             a.fill_between(t, lo, hi, color="#9bb7d4", alpha=0.6, lw=0, label="min-max")
             a.fill_between(t, p5, p95, color="#1b4f9c", alpha=0.6, lw=0, label="5-95 %")
             if worst is not None:
-                a.plot(t, e[worst], color="#c0392b", lw=0.8, label=f"worst run ({worst})")
+                a.plot(t, e[worst], color="#c0392b", lw=0.8,
+                       label=worst_label or f"worst run ({worst})")
             a.set_ylabel(lab)
             a.set_xlabel("time (s)")
         ax[0].legend(loc="best")
+        if title:
+            fig.suptitle(title)
         fig.tight_layout()
         _footer(fig, note)
     return fig

@@ -440,9 +440,18 @@ def write_report(result: MonteCarloResult, out_dir: str | Path, *, worst_history
     files += [out / "summary.json", out / "summary.md"]
 
     worst = result.worst_run()
-    files += save_figure(figure_error_envelope(result.trace_t, result.traces["e_V"],
-                                               result.traces["e_h"], worst=worst),
-                         out / "error_envelope")
+    completed = (df["status"] == "completed").to_numpy()
+    rows = np.flatnonzero(completed)
+    if rows.size:
+        # the envelope of the runs that flew the whole scenario; stopped runs are counted in the title
+        scores = [max(r["max_abs_e_h_settled"] / 3.0, r["max_abs_e_V_settled"] / 1.5)
+                  for r in (result.runs[i] for i in rows)]
+        k = int(np.argmax(scores))
+        files += save_figure(figure_error_envelope(
+            result.trace_t, result.traces["e_V"][rows], result.traces["e_h"][rows], worst=k,
+            worst_label=f"worst completed run ({int(rows[k])})",
+            title=f"{rows.size} completed runs ({len(df) - rows.size} left the envelope, not shown)"),
+            out / "error_envelope")
     deg = 180 / math.pi
     cols = {"max |e_h| >10 s (ft)": df["max_abs_e_h_settled"],
             "max |e_V| >10 s (ft/s)": df["max_abs_e_V_settled"],
