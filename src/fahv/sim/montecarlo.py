@@ -127,12 +127,14 @@ def _run_batch(vehicle, controller, scenario, study, indices) -> dict[str, np.nd
     steps = np.zeros(R, dtype=np.int64)
     code = np.zeros(R, dtype=np.int64)
     z_final = np.zeros_like(z0)
+    t0 = time.perf_counter()
     cl.integrate_batch(z0, sc.dt, sc.n_steps, decim, p_truth, base.p_nom, base.c, base.fz,
                        base.env, out_t, out_d, sel, metrics, status, steps, code, z_final)
+    wall = time.perf_counter() - t0
     ndl = np.array([net_direct_lift(r.truth) for r in runs])
     return {"index": np.asarray(indices, dtype=np.int64), "metrics": metrics, "status": status,
             "steps": steps, "env_code": code, "z_final": z_final, "trace_t": out_t,
-            "trace": out_d, "net_direct_lift": ndl}
+            "trace": out_d, "net_direct_lift": ndl, "wall": np.array(wall)}
 
 
 def _savez(path, arrays: dict) -> None:
@@ -162,6 +164,10 @@ class MonteCarloResult:
         Times of the stored traces.
     traces : dict
         ``"e_V"``, ``"e_h"`` -> (runs, samples) arrays (NaN after a stopped run's end).
+    wall_time : float
+        Wall time of the call that returned this result (s; near 0 when everything was resumed).
+    compute_time : float
+        Integration wall time summed over all batches, including resumed ones (s).
     """
 
     runs: list
@@ -172,6 +178,7 @@ class MonteCarloResult:
     controller: ControllerSettings
     scenario: Scenario
     wall_time: float = math.nan
+    compute_time: float = math.nan
     out_dir: Path | None = None
 
     def to_dataframe(self):
@@ -389,7 +396,10 @@ def run_monte_carlo(n_runs: int = 100, *, uncertainty: str = "random30", seed: i
     traces = {n: np.concatenate(v, axis=0) for n, v in traces.items()}
     return MonteCarloResult(runs=runs, trace_t=trace_t, traces=traces, study=study,
                             vehicle=vehicle, controller=controller, scenario=scenario,
-                            wall_time=wall, out_dir=Path(out_dir) if out_dir else None)
+                            wall_time=wall,
+                            compute_time=float(sum(float(done[k].get("wall", np.nan))
+                                                   for k in range(len(batches)))),
+                            out_dir=Path(out_dir) if out_dir else None)
 
 
 def write_report(result: MonteCarloResult, out_dir: str | Path, *, worst_history: bool = True
@@ -409,6 +419,7 @@ def write_report(result: MonteCarloResult, out_dir: str | Path, *, worst_history
     files += [out / "runs.parquet", out / "runs.csv"]
     summ = result.summary()
     summ["wall_time"] = result.wall_time
+    summ["compute_time"] = result.compute_time
     summ["worst_run"] = result.worst_run()
     summ["study"] = to_mapping(result.study)
     summ["controller"] = result.controller.name
@@ -427,14 +438,19 @@ def write_report(result: MonteCarloResult, out_dir: str | Path, *, worst_history
              f"- runs with net direct lift CL_de + k_ec CL_dc > 0: "
              f"{100 * summ['net_direct_lift_positive_rate']:.1f} %",
              f"- worst run: {summ['worst_run']}",
-             f"- wall time: {result.wall_time:.1f} s", ""]
+             f"- integration time summed over batches: {result.compute_time:.1f} s "
+             f"(this call: {result.wall_time:.1f} s)", "",
+             "Angles in the table below are in degrees (rad in summary.json).", ""]
     if summ["failed_bounds"]:
         lines += ["Bounds missed (runs): " + ", ".join(f"{k}: {v}" for k, v in
                                                      summ["failed_bounds"].items()), ""]
     lines += ["| measure | min | 5 % | 50 % | 95 % | max |", "|---|---|---|---|---|---|"]
+    angles = ("alpha", "gamma", "delta_e", "q_")
     for name, p in summ["percentiles"].items():
-        lines.append(f"| {name} | " + " | ".join(f"{p[k]:.4g}" for k in
-                                               ("min", "p5", "p50", "p95", "max")) + " |")
+        is_angle = name.startswith(angles) or "alpha_error" in name or "gamma_error" in name
+        sc, label = (180 / math.pi, f"{name} (deg)") if is_angle else (1.0, name)
+        lines.append(f"| {label} | " + " | ".join(f"{p[k] * sc:.4g}" for k in
+                                                ("min", "p5", "p50", "p95", "max")) + " |")
     with atomic_write(out / "summary.md", "w") as fh:
         fh.write("\n".join(lines) + "\n")
     files += [out / "summary.json", out / "summary.md"]
