@@ -9,7 +9,7 @@ before anything is timed), plus the single-call latency of the controller's kern
     python benchmarks/bench_fuzzy.py --json results.json
 
 Not a test: it prints a report (machine, agreement, evals/s, ratios) meant for
-benchmarks/README_fuzzy.md.
+benchmarks/README.md.
 """
 
 from __future__ import annotations

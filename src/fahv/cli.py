@@ -106,10 +106,12 @@ def reproduce(
         vehicle = load_parameters(params) if params else None
         sc = paper_scenario(duration=duration) if duration else paper_scenario()
         _out.print(f"fahv reproduce -> {out}  (model data: public curve fit with SUBSTITUTE canard "
-                   "and flexible-coupling coefficients)", markup=False, highlight=False)
+                   "and flexible-coupling coefficients)", markup=False, highlight=False,
+                   soft_wrap=True)
         res = reproduce_paper(out, presets=preset, vehicle=vehicle, scenario=sc, formats=fmt,
                               progress=lambda line: _out.print(line, markup=False,
-                                                               highlight=False))
+                                                               highlight=False,
+                                                               soft_wrap=True))
     except _user_errors() as exc:
         _fail(exc)
     n_ok = sum(all(b["ok"] for b in r["bounds"]) for r in res["records"])

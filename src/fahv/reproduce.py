@@ -146,7 +146,7 @@ def reproduce_paper(out_dir: str | Path = "results/paper", *, presets: Sequence[
             results[case] = r
             bounds = check_bounds(r.metrics, case)
             rec = {"preset": preset, "case": case, "metrics": r.metrics, "bounds": bounds,
-                   "message": r.message}
+                   "message": r.message, "evidence": stop_evidence(r) if not r.completed else ""}
             records.append(rec)
             files += list(r.save(out / "runs", formats=formats, stem=f"{preset}_{case}").values())
             if progress:
@@ -182,6 +182,27 @@ def reproduce_paper(out_dir: str | Path = "results/paper", *, presets: Sequence[
     return {"records": records, "files": files}
 
 
+def stop_evidence(r) -> str:
+    """Why a stopped run was lost, from its own time histories: the fuzzy terms at t = 0 against
+    the size of the true unknown dynamics, and when each input first hit its limit."""
+    import numpy as np
+
+    parts = []
+    g_alpha0 = float(r["g_gamma"][0] * r["alpha"][0])
+    parts.append(
+        f"at t = 0 the fuzzy terms were F_hat_gamma = {r['fuzzy_gamma'][0]:.3g} rad/s, "
+        f"F_hat_alpha = {r['fuzzy_alpha'][0]:.3g} rad/s, F_hat_q = {r['fuzzy_q'][0]:.3g} rad/s^2 "
+        f"and F_hat_V = {r['fuzzy_V'][0]:.3g} ft/s^2, while the true F_gamma is of the order of "
+        f"g_gamma alpha = {g_alpha0:.2g} rad/s")
+    for name, flag in (("delta_e", "sat_delta_e"), ("phi", "sat_phi")):
+        hit = np.flatnonzero(r[flag] > 0.5)
+        if hit.size:
+            parts.append(f"{name} first reached its limit at t = {r.t[hit[0]]:.3g} s")
+    parts.append(f"max |q| = {np.degrees(np.max(np.abs(r['q']))):.3g} deg/s, "
+                 f"max |eta1| = {np.max(np.abs(r['eta1'])):.3g} before the stop")
+    return "; ".join(parts)
+
+
 def _report_text(records, md_table, vehicle, scenario, presets, wall) -> str:
     lines = [
         "# Paper study: adaptive IT2 fuzzy output-feedback control of the FAHV",
@@ -213,14 +234,19 @@ def _report_text(records, md_table, vehicle, scenario, presets, wall) -> str:
     for rec in records:
         bad = [b for b in rec["bounds"] if not b["ok"]]
         head = f"- **{rec['preset']} / {rec['case']}**: "
-        if not bad:
+        m = rec["metrics"]
+        if rec["message"]:
+            lines.append(head + f"the run was lost ({m['status']}), so no bound holds; before the "
+                         f"stop max |e_h| = {_fmt(m['max_abs_e_h'])} ft and max |e_V| = "
+                         f"{_fmt(m['max_abs_e_V'])} ft/s.")
+            lines.append(f"  - when: {rec['message']}")
+            lines.append(f"  - why (evidence): {rec['evidence']}")
+        elif not bad:
             lines.append(head + "all bounds met.")
         else:
             lines.append(head + "not met: " + "; ".join(
                 f"{b['name']} = {_fmt(b['value'])} {b['unit']} (bound {_fmt(b['limit'])})"
                 for b in bad))
-        if rec["message"]:
-            lines.append(f"  - stopped: {rec['message']}")
     lines += [
         "",
         "## Figures",
@@ -229,7 +255,8 @@ def _report_text(records, md_table, vehicle, scenario, presets, wall) -> str:
         "as `fig3_<preset>` and `fig4_<preset>`. Time histories: `runs/<preset>_<case>.*` with a "
         "JSON summary of each run (full configuration included).",
         "",
-        f"Total wall time of the study: {wall:.1f} s.",
+        f"Total wall time of the study: {wall:.1f} s (the first run's wall time includes loading "
+        "or compiling the kernels).",
         "",
     ]
     return "\n".join(lines)
