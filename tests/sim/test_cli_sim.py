@@ -43,7 +43,8 @@ def test_reproduce_short(tmp_path):
         assert (tmp_path / name).exists(), name
     report = (tmp_path / "report.md").read_text()
     assert "SUBSTITUTES" in report
-    assert "paper / nominal" in report and "stopped: left the envelope" in report
+    assert "paper / nominal" in report and "when: left the envelope at t =" in report
+    assert "why (evidence): at t = 0 the fuzzy terms were" in report
     assert len((tmp_path / "metrics.csv").read_text().splitlines()) == 1 + 9
 
 
