@@ -111,3 +111,12 @@ def test_offsets_and_theta0_options_change_the_draws():
 def test_study_validation(kwargs, message):
     with pytest.raises(ConfigError, match=message):
         MonteCarloStudy(**kwargs)
+
+
+def test_dask_worker_processes_by_address_give_the_local_results(reference):
+    """The `--scheduler ADDRESS` path: separate worker processes reached by the scheduler address."""
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        res = run_monte_carlo(6, batch_size=3, scheduler=cluster.scheduler_address, **KW)
+    np.testing.assert_array_equal(_metric_matrix(reference), _metric_matrix(res))
