@@ -14,7 +14,8 @@ import typing
 from pathlib import Path
 from typing import Any, Mapping, TypeVar
 
-__all__ = ["ConfigError", "from_mapping", "to_mapping", "read_toml", "check_range", "dump_toml"]
+__all__ = ["ConfigError", "from_mapping", "to_mapping", "read_toml", "check_range", "dump_toml",
+           "TomlConfig"]
 
 T = TypeVar("T")
 
@@ -179,3 +180,38 @@ def dump_toml(data: Mapping[str, Any]) -> str:
                 if v is not None:
                     lines.append(f"{k} = {_toml_value(v)}")
     return "\n".join(lines).lstrip("\n") + "\n"
+
+
+class TomlConfig:
+    """Mixin for the top-level frozen configuration dataclasses: TOML in and out, and ``replace``
+    with ``section__field=value`` for the fields of nested sections."""
+
+    @classmethod
+    def from_toml(cls, path: str | Path):
+        """Load and validate from a TOML file; errors name the file, the key and what is allowed."""
+        data = read_toml(path)
+        try:
+            return from_mapping(cls, data)
+        except ConfigError as exc:
+            raise ConfigError(f"{path}: {exc}") from None
+
+    def to_toml(self) -> str:
+        """The configuration as TOML text (round-trips through :meth:`from_toml`)."""
+        return dump_toml(to_mapping(self))
+
+    def replace(self, **changes: Any):
+        """A copy with fields changed; nested sections by ``section__field=value``
+        (e.g. ``adaptation__beta_q=10``, ``initial_state__V=8000``)."""
+        top: dict[str, Any] = {}
+        nested: dict[str, dict[str, Any]] = {}
+        for k, v in changes.items():
+            if "__" in k:
+                sec, fld = k.split("__", 1)
+                nested.setdefault(sec, {})[fld] = v
+            else:
+                top[k] = v
+        for sec, vals in nested.items():
+            if not (hasattr(self, sec) and dataclasses.is_dataclass(getattr(self, sec))):
+                raise ConfigError(f"unknown settings section {sec!r}")
+            top[sec] = dataclasses.replace(getattr(self, sec), **vals)
+        return dataclasses.replace(self, **top)

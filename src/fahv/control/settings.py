@@ -11,11 +11,10 @@ import dataclasses
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from fahv.config import ConfigError, check_range, dump_toml, from_mapping, read_toml, to_mapping
+from fahv.config import ConfigError, TomlConfig, check_range
 
 __all__ = [
     "Gains", "RobustTerms", "Adaptation", "FuzzyPremises", "Filters", "ControllerSettings",
@@ -162,7 +161,7 @@ class Filters:
 
 
 @dataclass(frozen=True)
-class ControllerSettings:
+class ControllerSettings(TomlConfig):
     """The complete controller configuration (SPEC section 4).
 
     Attributes
@@ -197,36 +196,6 @@ class ControllerSettings:
         if not 1 <= self.fixed_point_passes <= 50:
             raise ConfigError(f"key 'fixed_point_passes' = {self.fixed_point_passes} is outside the "
                               "allowed range [1, 50]")
-
-    @classmethod
-    def from_toml(cls, path: str | Path) -> "ControllerSettings":
-        """Load and validate controller settings from a TOML file."""
-        data = read_toml(path)
-        try:
-            return from_mapping(cls, data)
-        except ConfigError as exc:
-            raise ConfigError(f"{path}: {exc}") from None
-
-    def to_toml(self) -> str:
-        """The settings as TOML text (round-trips through :meth:`from_toml`)."""
-        return dump_toml(to_mapping(self))
-
-    def replace(self, **changes: Any) -> "ControllerSettings":
-        """A copy with fields changed; nested sections by ``section__field=value``
-        (e.g. ``adaptation__beta_q=10``)."""
-        top: dict[str, Any] = {}
-        nested: dict[str, dict[str, Any]] = {}
-        for k, v in changes.items():
-            if "__" in k:
-                sec, fld = k.split("__", 1)
-                nested.setdefault(sec, {})[fld] = v
-            else:
-                top[k] = v
-        for sec, vals in nested.items():
-            if not hasattr(self, sec):
-                raise ConfigError(f"unknown settings section {sec!r}")
-            top[sec] = dataclasses.replace(getattr(self, sec), **vals)
-        return dataclasses.replace(self, **top)
 
     def theta0(self, seed: int, sizes: tuple[int, int, int, int]) -> tuple[np.ndarray, ...]:
         """Initial adaptive weights theta_k(0) = theta_scale_k U[-1, 1] for (V, gamma, alpha, q).

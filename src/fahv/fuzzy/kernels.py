@@ -82,23 +82,6 @@ SWITCH_NONE = -1
 # Insertion sort is stable and allocation-free; beyond this size a stable mergesort wins.
 _INSERTION_SORT_MAX = 48
 
-METHOD_EXACT = 0
-METHOD_KM = 1
-METHOD_EKM = 2
-METHOD_EIASC = 3
-METHOD_NIE_TAN = 4
-METHOD_WU_MENDEL = 5
-N_METHODS = 6
-
-KIND_NONE = -1
-KIND_UNCERTAIN_STD = 0
-KIND_UNCERTAIN_MEAN = 1
-
-SWITCH_NONE = -1
-
-# Insertion sort is stable and allocation-free; beyond this size a stable mergesort wins.
-_INSERTION_SORT_MAX = 48
-
 # Implementation note. The hot path passes one flat float64 scratch buffer ``w`` (and one int64
 # buffer ``iw``) with integer offsets instead of slicing views, and the private helpers, which never
 # allocate, are compiled without numba's reference counting (``_nrt=False``): every array view and

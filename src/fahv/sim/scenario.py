@@ -11,7 +11,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from fahv.config import ConfigError, check_range, dump_toml, from_mapping, read_toml, to_mapping
+from fahv.config import ConfigError, TomlConfig, check_range
 from fahv.vehicle.uncertainty import UNCERTAINTY_CASES
 
 __all__ = ["InitialState", "Commands", "Prefilters", "Scenario", "paper_scenario", "load_scenario"]
@@ -66,7 +66,7 @@ class Prefilters:
 
 
 @dataclass(frozen=True)
-class Scenario:
+class Scenario(TomlConfig):
     """A closed-loop simulation scenario.
 
     Attributes
@@ -125,32 +125,6 @@ class Scenario:
     @property
     def decimation(self) -> int:
         return int(round(self.output_dt / self.dt))
-
-    @classmethod
-    def from_toml(cls, path: str | Path) -> "Scenario":
-        """Load and validate a scenario from a TOML file."""
-        data = read_toml(path)
-        try:
-            return from_mapping(cls, data)
-        except ConfigError as exc:
-            raise ConfigError(f"{path}: {exc}") from None
-
-    def to_toml(self) -> str:
-        return dump_toml(to_mapping(self))
-
-    def replace(self, **changes: Any) -> "Scenario":
-        """A copy with fields changed (``initial_state__V=8000`` for nested fields)."""
-        top: dict[str, Any] = {}
-        nested: dict[str, dict[str, Any]] = {}
-        for k, v in changes.items():
-            if "__" in k:
-                sec, fld = k.split("__", 1)
-                nested.setdefault(sec, {})[fld] = v
-            else:
-                top[k] = v
-        for sec, vals in nested.items():
-            top[sec] = dataclasses.replace(getattr(self, sec), **vals)
-        return dataclasses.replace(self, **top)
 
 
 def paper_scenario(**changes: Any) -> Scenario:
