@@ -106,6 +106,8 @@ def test_controller_toml_round_trip(tmp_path):
     ("dt = 0.005\noutput_dt = 0.0123", r"must be a whole multiple of dt"),
     ("[initial_state]\neta = [0.1, 0.2]", r"key 'initial_state.eta' must be a list of 6"),
     ("[commands]\nV_stepp = 1.0", r"unknown key 'commands.V_stepp'"),
+    ("[perturbation]\nm = 0.1", r"key 'perturbation.m': only the T, D, L, M coefficients"),
+    ("[perturbation]\nCL_a = 'big'", r"key 'perturbation.CL_a' must be a number or a list"),
 ])
 def test_scenario_validation_messages(tmp_path, text, message):
     p = tmp_path / "bad.toml"
@@ -142,3 +144,11 @@ def test_random30_reports_net_direct_lift():
     d = truth["perturbation"]
     expected = 0.76224 * (1 + d["CL_de"]) - 1.0 * 0.76224 * (1 + d["CL_dc"])
     assert truth["net_direct_lift_CL_de_plus_k_ec_CL_dc"] == pytest.approx(expected, rel=1e-12)
+
+
+def test_explicit_perturbation_in_a_scenario_file(tmp_path):
+    p = tmp_path / "sc.toml"
+    p.write_text("duration = 1.0\n[perturbation]\nCL_a = 0.2\nCM_eta = [0.1, 0.0, -0.1]\n")
+    sc = Scenario.from_toml(p)
+    r = simulate(scenario=sc)
+    assert r.config["truth"]["perturbation"] == {"CL_a": 0.2, "CM_eta": [0.1, 0.0, -0.1]}

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from fahv.config import ConfigError, TomlConfig, check_range
+from fahv.vehicle.parameters import AERO_COEFFICIENTS
 from fahv.vehicle.uncertainty import UNCERTAINTY_CASES
 
 __all__ = ["InitialState", "Commands", "Prefilters", "Scenario", "paper_scenario", "load_scenario"]
@@ -117,6 +118,14 @@ class Scenario(TomlConfig):
                               f"dt = {self.dt}")
         if self.seed < 0:
             raise ConfigError(f"key 'seed' = {self.seed} must be >= 0")
+        for name, d in self.perturbation.items():
+            if name not in AERO_COEFFICIENTS:
+                raise ConfigError(f"key 'perturbation.{name}': only the T, D, L, M coefficients may "
+                                  f"be perturbed; allowed: {list(AERO_COEFFICIENTS)}")
+            vals = d if isinstance(d, (list, tuple)) else [d]
+            if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
+                raise ConfigError(f"key 'perturbation.{name}' must be a number or a list of numbers"
+                                  f" (relative errors), got {d!r}")
 
     @property
     def n_steps(self) -> int:
