@@ -87,8 +87,9 @@ def _user_errors():
 def reproduce(
     out: Path = typer.Option(Path("results/paper"), "--out", help="Output folder."),
     preset: list[str] = typer.Option(
-        ["default", "full-scaled", "paper"], "--preset",
-        help="Controller preset(s) to run (repeat); the first is the headline figure."),
+        ["default", "full-scaled", "paper", "nominal-backstepping"], "--preset",
+        help="Controller preset(s) to run (repeat); the first is the headline figure. "
+             "nominal-backstepping is our baseline without the fuzzy adaptation."),
     params: Optional[Path] = typer.Option(None, "--params", help="TOML parameter file."),
     duration: Optional[float] = typer.Option(
         None, "--duration", help="Override the scenario duration, s (default 300)."),
@@ -122,7 +123,7 @@ def reproduce(
 @app.command()
 def simulate(
     controller: str = typer.Option("default", "--controller",
-                                   help="Preset (default, full-scaled, paper) or TOML file."),
+                                   help="Preset (default, full-scaled, paper, nominal-backstepping) or TOML file."),
     scenario: str = typer.Option("paper", "--scenario", help="'paper' or a scenario TOML file."),
     params: Optional[Path] = typer.Option(None, "--params", help="TOML parameter file."),
     uncertainty: Optional[str] = typer.Option(

@@ -23,7 +23,8 @@ from fahv.vehicle.parameters import VehicleParameters, default_parameters
 __all__ = ["reproduce_paper", "STUDY_CASES", "metrics_table_rows", "PROVENANCE_TEXT"]
 
 STUDY_CASES = ("nominal", "plus30", "minus30")
-STUDY_PRESETS = ("default", "full-scaled", "paper")
+STUDY_PRESETS = ("default", "full-scaled", "paper", "nominal-backstepping")
+BASELINE = "nominal-backstepping"
 
 PROVENANCE_TEXT = (
     "Model data: the rigid lift, drag and moment coefficients, the thrust polynomial, S, cbar, zT "
@@ -151,7 +152,7 @@ def reproduce_paper(out_dir: str | Path = "results/paper", *, presets: Sequence[
             files += list(r.save(out / "runs", formats=formats, stem=f"{preset}_{case}").values())
             if progress:
                 ok = all(b["ok"] for b in bounds)
-                progress(f"{preset:12s} {case:8s} {r.status:14s} wall {r.wall_time:6.2f} s  "
+                progress(f"{preset:20s} {case:8s} {r.status:14s} wall {r.wall_time:6.2f} s  "
                          f"max|e_h|>10s {r.metrics['max_abs_e_h_settled']:.3g} ft  "
                          f"max|e_V|>10s {r.metrics['max_abs_e_V_settled']:.3g} ft/s  "
                          f"bounds {'met' if ok else 'NOT met'}")
@@ -203,6 +204,30 @@ def stop_evidence(r) -> str:
     return "; ".join(parts)
 
 
+def _baseline_comparison(records) -> list[str]:
+    """What the adaptive fuzzy terms add: the default preset against the baseline without them."""
+    by = {(r["preset"], r["case"]): r["metrics"] for r in records}
+    cases = [c for (p, c) in by if p == "default" and ("nominal-backstepping", c) in by]
+    if not cases:
+        return []
+    deg = 180 / math.pi
+    out = ["", "## Comparison with the baseline (adaptation off)", "",
+           "`nominal-backstepping` is ours, not the paper's: the `default` preset with beta_k = 0 and "
+           "theta = 0, i.e. the same observer-based backstepping on the nominal control-oriented "
+           "model without the IT2 fuzzy terms. Ratios > 1 mean the adaptive controller is better.",
+           "", "| case | measure | default | baseline | baseline / default |", "|---|---|---|---|---|"]
+    for c in cases:
+        a, b = by[("default", c)], by[("nominal-backstepping", c)]
+        for label, key, sc in (("max abs e_V after 10 s (ft/s)", "max_abs_e_V_settled", 1.0),
+                               ("max abs e_h after 10 s (ft)", "max_abs_e_h_settled", 1.0),
+                               ("max abs alpha error after 10 s (deg)",
+                                "max_abs_alpha_error_settled", deg)):
+            va, vb = a.get(key, math.nan) * sc, b.get(key, math.nan) * sc
+            ratio = vb / va if va and math.isfinite(va) and math.isfinite(vb) else math.nan
+            out.append(f"| {c} | {label} | {_fmt(va)} | {_fmt(vb)} | {_fmt(ratio)} |")
+    return out
+
+
 def _report_text(records, md_table, vehicle, scenario, presets, wall) -> str:
     lines = [
         "# Paper study: adaptive IT2 fuzzy output-feedback control of the FAHV",
@@ -247,6 +272,7 @@ def _report_text(records, md_table, vehicle, scenario, presets, wall) -> str:
             lines.append(head + "not met: " + "; ".join(
                 f"{b['name']} = {_fmt(b['value'])} {b['unit']} (bound {_fmt(b['limit'])})"
                 for b in bad))
+    lines += _baseline_comparison(records)
     lines += [
         "",
         "## Figures",

@@ -45,7 +45,8 @@ def test_reproduce_short(tmp_path):
     assert "SUBSTITUTES" in report
     assert "paper / nominal" in report and "when: left the envelope at t =" in report
     assert "why (evidence): at t = 0 the fuzzy terms were" in report
-    assert len((tmp_path / "metrics.csv").read_text().splitlines()) == 1 + 9
+    assert len((tmp_path / "metrics.csv").read_text().splitlines()) == 1 + 12
+    assert "Comparison with the baseline" in report
 
 
 def test_montecarlo_short(tmp_path):

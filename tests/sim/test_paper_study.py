@@ -76,3 +76,15 @@ def test_paper_preset_loses_the_vehicle_cleanly():
     assert "alpha" in r.message or "V" in r.message or "h" in r.message
     assert r.t[-1] < 10.0
     assert np.all(np.isfinite(r.states))
+
+
+@pytest.mark.parametrize("case", ["plus30", "minus30"])
+def test_adaptation_beats_the_baseline_without_it(paper_runs, case):
+    """The IT2 fuzzy adaptation earns its place: with +/-30 % coefficient errors the default preset
+    tracks V and estimates alpha better than the same controller with adaptation off."""
+    base = simulate(controller="nominal-backstepping", scenario=paper_scenario(uncertainty=case))
+    assert base.completed
+    assert np.all(base["theta_norm_q"] == 0.0) and np.all(base["fuzzy_V"] == 0.0)
+    adaptive = paper_runs[case].metrics
+    assert adaptive["max_abs_e_V_settled"] < 0.6 * base.metrics["max_abs_e_V_settled"]
+    assert adaptive["max_abs_alpha_error_settled"] < 0.5 * base.metrics["max_abs_alpha_error_settled"]

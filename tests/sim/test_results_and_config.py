@@ -91,7 +91,7 @@ def test_scenario_toml_round_trip(tmp_path):
 
 
 def test_controller_toml_round_trip(tmp_path):
-    for name in ("default", "full-scaled", "paper"):
+    for name in ("default", "full-scaled", "paper", "nominal-backstepping"):
         c = controller_preset(name)
         p = tmp_path / f"{name}.toml"
         p.write_text(c.to_toml())
@@ -133,7 +133,8 @@ def test_controller_validation_messages(tmp_path, text, message):
 
 
 def test_unknown_preset_message():
-    with pytest.raises(ConfigError, match=r"neither a preset \['default', 'full-scaled', 'paper'\]"):
+    with pytest.raises(ConfigError, match=r"neither a preset \['default', 'full-scaled', 'paper', "
+                                          r"'nominal-backstepping'\]"):
         load_controller("fastest")
 
 

@@ -23,7 +23,9 @@ __all__ = [
 
 MODES = ("full", "residual")
 TYPE_REDUCTION_METHODS = ("exact", "km", "ekm", "eiasc", "nie-tan", "wu-mendel")
-PRESETS = ("default", "full-scaled", "paper")
+PRESETS = ("default", "full-scaled", "paper", "nominal-backstepping")
+#: The presets of SPEC 4.7; ``nominal-backstepping`` is our baseline (adaptation off) for comparison.
+PAPER_PRESETS = PRESETS[:3]
 CHANNELS = ("V", "gamma", "alpha", "q")
 
 
@@ -210,7 +212,8 @@ class ControllerSettings(TomlConfig):
 
 
 def controller_preset(name: str) -> ControllerSettings:
-    """One of the shipped presets: ``default``, ``full-scaled`` or ``paper`` (SPEC 4.7)."""
+    """One of the shipped presets: ``default``, ``full-scaled``, ``paper`` (SPEC 4.7) or the
+    baseline ``nominal-backstepping`` (the default preset with the fuzzy adaptation off)."""
     if name not in PRESETS:
         raise ConfigError(f"unknown controller preset {name!r}; allowed: {list(PRESETS)}")
     ref = resources.files("fahv") / "data" / "presets" / f"{name}.toml"
