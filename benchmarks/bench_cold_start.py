@@ -37,7 +37,7 @@ def main() -> None:
            str(args.duration)]
     cold = _run(cmd, env)
     warm = _run(cmd, env)
-    print(f"fahv reproduce (9 runs x {args.duration:g} s, figures, report):")
+    print(f"fahv reproduce (4 presets x 3 cases x {args.duration:g} s, figures, report):")
     print(f"  without on-disk cache (compiles everything): {cold:.1f} s")
     print(f"  with the on-disk cache (second process):     {warm:.1f} s")
     print(f"  cache saves {cold - warm:.1f} s per process start")
