@@ -15,7 +15,7 @@ from typing import Callable, Sequence
 
 from fahv.control.settings import controller_preset
 from fahv.sim.bounds import check_bounds
-from fahv.sim.results import atomic_write, _jsonable
+from fahv.sim.results import atomic_write, jsonable
 from fahv.sim.run import simulate
 from fahv.sim.scenario import Scenario, paper_scenario
 from fahv.vehicle.parameters import VehicleParameters, default_parameters
@@ -178,7 +178,7 @@ def reproduce_paper(out_dir: str | Path = "results/paper", *, presets: Sequence[
     with atomic_write(out / "report.md", "w") as fh:
         fh.write(report)
     with atomic_write(out / "summary.json", "w") as fh:
-        json.dump(_jsonable({"records": records, "provenance": PROVENANCE_TEXT}), fh, indent=2)
+        json.dump(jsonable({"records": records, "provenance": PROVENANCE_TEXT}), fh, indent=2)
     files += [out / "report.md", out / "summary.json"]
     return {"records": records, "files": files}
 

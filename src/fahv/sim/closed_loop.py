@@ -217,7 +217,6 @@ def closed_loop_rhs(t, z, p_truth, p_nom, c, fz, work, dz, diag):
         if residual:
             f_V, f_gamma, f_q, e0, e1, e2 = control_oriented_model(
                 V, h, alpha_hat, gamma_hat, phi_sat, delta_e_sat, qsb, p_nom)
-            F_hat_V = f_V + y_V
             F_hat_gamma = f_gamma + y_gamma
             F_hat_alpha = -f_gamma + y_alpha                       # f_alpha = -f_gamma (SPEC 4.1)
             F_hat_q = f_q + y_q

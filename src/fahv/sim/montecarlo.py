@@ -26,8 +26,8 @@ from fahv.config import ConfigError, to_mapping
 from fahv.control.settings import ControllerSettings
 from fahv.sim import closed_loop as cl
 from fahv.sim.bounds import check_bounds
-from fahv.sim.results import _jsonable, atomic_write, atomic_write_via, metrics_from_raw
-from fahv.sim.run import _resolve, prepare, simulate
+from fahv.sim.results import jsonable, atomic_write, atomic_write_via, metrics_from_raw
+from fahv.sim.run import resolve_inputs, prepare, simulate
 from fahv.sim.scenario import Scenario
 from fahv.vehicle.envelope import envelope_message
 from fahv.vehicle.eom import STATE_NAMES
@@ -142,7 +142,7 @@ def _savez(path, arrays: dict) -> None:
 
 
 def _study_hash(vehicle, controller, scenario, study) -> str:
-    blob = json.dumps(_jsonable({
+    blob = json.dumps(jsonable({
         "vehicle": vehicle.as_dict(), "controller": to_mapping(controller),
         "scenario": to_mapping(scenario),
         "study": {k: v for k, v in to_mapping(study).items() if k != "n_runs"},
@@ -303,7 +303,7 @@ def run_monte_carlo(n_runs: int = 100, *, uncertainty: str = "random30", seed: i
     -------
     MonteCarloResult
     """
-    vehicle, controller, scenario = _resolve(vehicle, controller, scenario)
+    vehicle, controller, scenario = resolve_inputs(vehicle, controller, scenario)
     study = MonteCarloStudy(n_runs=n_runs, uncertainty=uncertainty, seed=seed,
                             initial_offsets=dict(initial_offsets or {}), random_theta0=random_theta0,
                             trace_dt=trace_dt, batch_size=batch_size)
@@ -326,7 +326,7 @@ def run_monte_carlo(n_runs: int = 100, *, uncertainty: str = "random30", seed: i
                     f"{out} holds a different study (hash {old.get('hash')} != {h}); use a new "
                     "--out folder or delete it to start again")
         with atomic_write(meta, "w") as fh:
-            json.dump(_jsonable({"hash": h, "study": to_mapping(study),
+            json.dump(jsonable({"hash": h, "study": to_mapping(study),
                                  "controller": to_mapping(controller),
                                  "scenario": to_mapping(scenario),
                                  "vehicle": vehicle.name}), fh, indent=2)
@@ -426,7 +426,7 @@ def write_report(result: MonteCarloResult, out_dir: str | Path, *, worst_history
     summ["model_data"] = ("public curve fit with SUBSTITUTE canard and flexible-coupling "
                           "coefficients (SPEC 2.2)")
     with atomic_write(out / "summary.json", "w") as fh:
-        json.dump(_jsonable(summ), fh, indent=2)
+        json.dump(jsonable(summ), fh, indent=2)
     lines = [f"# Monte Carlo study: {len(df)} runs, uncertainty {result.study.uncertainty}, "
              f"seed {result.study.seed}", "",
              f"Controller `{result.controller.name}`, scenario `{result.scenario.name}`. Model data: "

@@ -21,7 +21,8 @@ from fahv.config import to_mapping
 from fahv.sim import closed_loop as cl
 from fahv.vehicle.eom import STATE_NAMES
 
-__all__ = ["SimulationResult", "atomic_write", "STATUS_TEXT", "metrics_from_raw"]
+__all__ = ["SimulationResult", "atomic_write", "atomic_write_via", "jsonable", "check_formats",
+           "STATUS_TEXT", "metrics_from_raw"]
 
 STATUS_TEXT = {cl.STATUS_OK: "completed", cl.STATUS_NONFINITE: "non-finite",
                cl.STATUS_ENVELOPE: "left envelope"}
@@ -216,7 +217,7 @@ class SimulationResult:
             written["mat"] = p
         p = out_dir / f"{stem}.json"
         with atomic_write(p, "w") as fh:
-            json.dump(_jsonable(self.summary()), fh, indent=2)
+            json.dump(jsonable(self.summary()), fh, indent=2)
         written["json"] = p
         return written
 
@@ -233,18 +234,19 @@ def check_formats(formats: Iterable[str]) -> list[str]:
     return formats
 
 
-def _jsonable(obj: Any) -> Any:
+def jsonable(obj: Any) -> Any:
+    """Plain JSON types (non-finite floats become null) from nested dicts, tuples and numpy."""
     if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
+        return {str(k): jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
+        return [jsonable(v) for v in obj]
     if isinstance(obj, (np.floating, float)):
         v = float(obj)
         return v if math.isfinite(v) else None
     if isinstance(obj, np.integer):
         return int(obj)
     if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
+        return jsonable(obj.tolist())
     return obj
 
 

@@ -49,7 +49,8 @@ class PreparedRun:
     theta_sizes: tuple[int, int, int, int]
 
 
-def _resolve(vehicle, controller, scenario):
+def resolve_inputs(vehicle, controller, scenario):
+    """Defaults and names/paths turned into (VehicleParameters, ControllerSettings, Scenario)."""
     if vehicle is None:
         vehicle = default_parameters()
     elif not isinstance(vehicle, VehicleParameters):
@@ -144,7 +145,7 @@ def prepare(vehicle: VehicleParameters | str | None = None,
     ``truth`` overrides the truth model derived from the scenario's uncertainty; ``initial_offset``
     adds offsets to named plant initial states; ``theta0`` replaces the seeded initial weights.
     """
-    vehicle, controller, scenario = _resolve(vehicle, controller, scenario)
+    vehicle, controller, scenario = resolve_inputs(vehicle, controller, scenario)
     envelope = envelope or Envelope()
     truth = truth if truth is not None else truth_parameters(vehicle, scenario)
     p_nom = vehicle.to_array()
