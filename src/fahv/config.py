@@ -143,43 +143,37 @@ def check_range(name: str, value: float, lo: float | None = None, hi: float | No
                           f"{left}{lo_s}, {hi_s}{right}{u}")
 
 
-def _toml_value(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(v) if not (isinstance(v, float) and math.isinf(v)) else ("inf" if v > 0 else "-inf")
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+def _without_none(v: Any) -> Any:
+    """Drop ``None`` values (TOML has no null) from nested mappings; tuples become lists."""
+    if isinstance(v, Mapping):
+        return {str(k): _without_none(x) for k, x in v.items() if x is not None}
     if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {v!r} as TOML")
+        return [_without_none(x) for x in v]
+    return v
 
 
 def dump_toml(data: Mapping[str, Any]) -> str:
-    """Write nested dicts (one level of tables, plus top-level scalars) as TOML text."""
-    lines = []
-    tables = []
-    for k, v in data.items():
-        if isinstance(v, Mapping):
-            tables.append((k, v))
-        elif v is not None:
-            lines.append(f"{k} = {_toml_value(v)}")
-    for name, table in tables:
-        lines.append("")
-        lines.append(f"[{name}]")
-        sub = []
-        for k, v in table.items():
-            if isinstance(v, Mapping):
-                sub.append((f"{name}.{k}", v))
-            elif v is not None:
-                lines.append(f"{k} = {_toml_value(v)}")
-        for sname, stable in sub:
-            lines.append("")
-            lines.append(f"[{sname}]")
-            for k, v in stable.items():
-                if v is not None:
-                    lines.append(f"{k} = {_toml_value(v)}")
-    return "\n".join(lines).lstrip("\n") + "\n"
+    """Write nested mappings as TOML text with :mod:`tomli_w`; ``None`` values are left out.
+
+    Parameters
+    ----------
+    data : Mapping
+        Tables are nested mappings; values are bools, numbers (``inf`` allowed), strings (any
+        characters, newlines included), and lists of these.
+
+    Returns
+    -------
+    str
+        TOML text that :func:`tomllib.loads` reads back to ``data`` (less the ``None`` values).
+
+    Raises
+    ------
+    TypeError
+        For a value TOML cannot hold (e.g. an arbitrary object).
+    """
+    import tomli_w
+
+    return tomli_w.dumps(_without_none(data))
 
 
 class TomlConfig:
