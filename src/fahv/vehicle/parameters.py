@@ -1,10 +1,11 @@
 """Vehicle parameter sets: schema, TOML loading with validation, and the flat array the kernels read.
 
-A parameter set is data (SPEC section 2.2). :class:`VehicleParameters` is a frozen dataclass holding
-every coefficient of equations (7)-(11) plus the mass, geometry, atmosphere and structural data of
-equations (1)-(6). The compiled kernels read the same numbers from a flat ``float64`` array whose
-layout is fixed by :data:`LAYOUT`; the index constants (``I_M``, ``I_CL_A`` ...) are generated from
-it so that the layout has one source of truth.
+A parameter set is data (docs/vehicle.md, "Data and provenance"). :class:`VehicleParameters` is a
+frozen dataclass holding every coefficient of equations (7)-(11) plus the mass, geometry, atmosphere
+and structural data of equations (1)-(6). It is read from a TOML file (:func:`load_parameters`) and
+written back to one (:meth:`VehicleParameters.to_toml`). The compiled kernels read the same numbers
+from a flat ``float64`` array whose layout is fixed by :data:`LAYOUT`; the index constants
+(``I_M``, ``I_CL_A`` ...) are generated from it so that the layout has one source of truth.
 """
 
 from __future__ import annotations
@@ -85,7 +86,7 @@ _SCHEMA: list[tuple[str, str, int, str | None, str]] = [
     ("generalized_forces", "N_eta", 9, None, "3x3, row i = mode i"),
 ]
 
-# Groups whose coefficients the "x % aerodynamic uncertainty" of SPEC 2.3 perturbs (T, D, L, M).
+# Groups whose coefficients the "x % aerodynamic uncertainty" perturbs (T, D, L, M of (7)-(10)).
 _AERO_GROUPS = ("thrust", "lift", "drag", "moment")
 AERO_COEFFICIENTS: tuple[str, ...] = tuple(n for g, n, *_ in _SCHEMA if g in _AERO_GROUPS)
 
@@ -161,7 +162,7 @@ def _check_bound(key: str, value: float | tuple, bound: str | None, source: str)
 
 @dataclass(frozen=True)
 class VehicleParameters:
-    """A complete FAHV parameter set (SPEC section 2.2).
+    """A complete FAHV parameter set (docs/vehicle.md).
 
     Attributes
     ----------
@@ -198,9 +199,7 @@ class VehicleParameters:
                 f"{self.source}: unknown parameter names {unknown}; allowed: {list(PARAMETER_NAMES)}"
             )
         if math.isnan(self.k_ec):
-            cl_dc = self.values["CL_dc"]
-            k_ec = 0.0 if cl_dc == 0.0 else -self.values["CL_de"] / cl_dc
-            object.__setattr__(self, "k_ec", float(k_ec))
+            object.__setattr__(self, "k_ec", _derived_k_ec(self.values))
 
     def __getitem__(self, name: str) -> Any:
         if name == "k_ec":
@@ -218,9 +217,27 @@ class VehicleParameters:
     def replace(self, **changes: Any) -> "VehicleParameters":
         """A copy with some coefficients changed, e.g. ``params.replace(m=300.0)``.
 
-        ``k_ec`` is recomputed from the new values unless given explicitly.
+        ``k_ec`` is recomputed as ``-CL_de/CL_dc`` from the new values when ``CL_de`` or ``CL_dc``
+        change, unless given explicitly; otherwise it is kept (so a perturbed set keeps its
+        nominal gearing).
+
+        Parameters
+        ----------
+        **changes
+            Coefficient name -> new value (a number, or 3 numbers for a vector, 9 or 3x3 for
+            ``N_eta``); ``k_ec`` sets the gearing.
+
+        Raises
+        ------
+        ParameterError
+            On an unknown name, a wrong type or length, or a non-physical value.
         """
-        k_ec = changes.pop("k_ec", float("nan"))
+        if "k_ec" in changes:
+            k_ec = float(changes.pop("k_ec"))
+        elif {"CL_de", "CL_dc"} & set(changes):
+            k_ec = float("nan")
+        else:
+            k_ec = self.k_ec
         values = dict(self.values)
         for key, val in changes.items():
             if key not in values:
@@ -250,6 +267,58 @@ class VehicleParameters:
         out["k_ec"] = self.k_ec
         return out
 
+    def to_dict(self) -> dict[str, Any]:
+        """Nested tables in the layout of ``fahv-parameters.toml`` (the input of
+        :func:`parameters_from_dict`).
+
+        ``[meta]`` holds the name and, for a perturbed set, the record ``[meta.perturbation]`` of
+        the relative errors already applied to the numbers (not applied again on load).
+        ``[provenance]`` holds the provenance texts. ``vehicle.k_ec`` is written only when the
+        gearing differs from ``-CL_de/CL_dc`` of the values (a perturbed set keeps its nominal
+        gearing, the rigid variant has 0).
+        """
+        meta: dict[str, Any] = {"name": self.name}
+        if self.perturbation:
+            meta["perturbation"] = {k: (list(v) if isinstance(v, tuple) else float(v))
+                                    for k, v in self.perturbation.items()}
+        data: dict[str, Any] = {"meta": meta}
+        if self.provenance:
+            data["provenance"] = {str(k): str(v) for k, v in self.provenance.items()}
+        for g, n, k, *_ in _SCHEMA:
+            v = self.values[n]
+            if k == 9:
+                v = [list(v[3 * i:3 * i + 3]) for i in range(3)]
+            elif k:
+                v = list(v)
+            data.setdefault(g, {})[n] = v
+        if self.k_ec != _derived_k_ec(self.values):
+            data["vehicle"]["k_ec"] = self.k_ec
+        return data
+
+    def to_toml(self) -> str:
+        """The set as TOML text that :func:`load_parameters` reads back to an equal set.
+
+        Values, name, provenance, ``k_ec`` and the perturbation record round-trip exactly
+        (floats are written with ``repr``); ``source`` becomes the file read.
+
+        Returns
+        -------
+        str
+            TOML in the layout of the shipped ``fahv-parameters.toml``.
+        """
+        from fahv.config import dump_toml
+
+        head = ("# FAHV parameter set written by fahv (VehicleParameters.to_toml).\n"
+                "# Units: ft, s, slug, lbf, rad, per unit span. Layout and provenance: "
+                "docs/vehicle.md.\n\n")
+        return head + dump_toml(self.to_dict())
+
+
+def _derived_k_ec(values: Mapping[str, Any]) -> float:
+    """The ganging ``k_ec = -CL_de/CL_dc`` that cancels the elevator's direct lift (0 if CL_dc = 0)."""
+    cl_dc = values["CL_dc"]
+    return float(0.0 if cl_dc == 0.0 else -values["CL_de"] / cl_dc)
+
 
 def _length(name: str) -> int:
     for _, n, k, *_ in _SCHEMA:
@@ -274,7 +343,31 @@ def _group(name: str) -> str:
 
 def parameters_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", name: str | None = None
                          ) -> VehicleParameters:
-    """Validate a nested mapping with the layout of ``fahv-parameters.toml`` and build the set."""
+    """Validate a nested mapping with the layout of ``fahv-parameters.toml`` and build the set.
+
+    Parameters
+    ----------
+    data : Mapping
+        Group name -> table, as read from the TOML file. Besides the coefficients, optional:
+        ``vehicle.k_ec`` (the gearing, default ``-CL_de/CL_dc``), ``[meta]`` with ``name`` and the
+        record ``[meta.perturbation]`` (coefficient name -> relative error already applied to the
+        numbers), ``[provenance]`` (group -> text); ``[canard]`` and ``[flexible_coupling]`` are
+        documentation only.
+    source : str
+        Where the data came from, used in error messages and stored as ``source``.
+    name : str, optional
+        Name of the set (default: ``meta.name``, else the stem of ``source``).
+
+    Returns
+    -------
+    VehicleParameters
+
+    Raises
+    ------
+    ParameterError
+        On an unknown or missing group or key, a wrong type or length, or a non-physical value;
+        the message names the key and what was expected.
+    """
     groups = {g for g, *_ in _SCHEMA}
     for g, content in data.items():
         if g not in groups and g not in _INFO_GROUPS:
@@ -288,7 +381,7 @@ def parameters_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", nam
         table = data.get(g)
         if table is None:
             raise ParameterError(f"{source}: missing group '[{g}]'")
-        known = {n for gg, n, *_ in _SCHEMA if gg == g}
+        known = {n for gg, n, *_ in _SCHEMA if gg == g} | ({"k_ec"} if g == "vehicle" else set())
         for key in table:
             if key not in known:
                 raise ParameterError(
@@ -301,14 +394,41 @@ def parameters_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", nam
         val = _as_value(g, n, k, table[n], source)
         _check_bound(f"{g}.{n}", val, bound, source)
         values[n] = val
+    k_ec = float("nan")
+    if "k_ec" in data["vehicle"]:
+        k_ec = _as_value("vehicle", "k_ec", 0, data["vehicle"]["k_ec"], source)
+        _check_bound("vehicle.k_ec", k_ec, None, source)
     meta = data.get("meta", {})
-    prov = dict(data.get("provenance", {}))
+    if not isinstance(meta, Mapping):
+        raise ParameterError(f"{source}: '[meta]' must be a table")
+    perturbation = _perturbation_record(meta.get("perturbation", {}), source)
+    prov = data.get("provenance", {})
+    if not isinstance(prov, Mapping) or not all(isinstance(v, str) for v in prov.values()):
+        raise ParameterError(f"{source}: '[provenance]' must be a table of strings (group -> text)")
     return VehicleParameters(
         values=values,
         name=name or str(meta.get("name", Path(source).stem)),
-        provenance=prov,
+        provenance=dict(prov),
         source=source,
+        perturbation=perturbation,
+        k_ec=k_ec,
     )
+
+
+def _perturbation_record(raw: Any, source: str) -> dict[str, float | tuple]:
+    """Validate ``[meta.perturbation]``: T, D, L, M coefficient names -> number or 3 numbers."""
+    if not isinstance(raw, Mapping):
+        raise ParameterError(f"{source}: '[meta.perturbation]' must be a table")
+    out: dict[str, float | tuple] = {}
+    for key, d in raw.items():
+        if key not in AERO_COEFFICIENTS:
+            raise ParameterError(f"{source}: unknown key 'meta.perturbation.{key}'; allowed: "
+                                 f"{list(AERO_COEFFICIENTS)}")
+        n = _length(key) if isinstance(d, list) else 0
+        val = _as_value("meta.perturbation", key, n, d, source)
+        _check_bound(f"meta.perturbation.{key}", val, None, source)
+        out[key] = val
+    return out
 
 
 def load_parameters(path: str | Path) -> VehicleParameters:
@@ -340,7 +460,7 @@ def load_parameters(path: str | Path) -> VehicleParameters:
 
 
 def default_parameters() -> VehicleParameters:
-    """The default parameter set shipped with the package (SPEC 2.2), with its provenance.
+    """The default parameter set shipped with the package, with its provenance (docs/vehicle.md).
 
     The rigid aerodynamic and thrust coefficients are the public curve-fit set; m, Iyy and the modal
     data are literature values; the canard and flexible-coupling coefficients are **substitutes**.
@@ -352,7 +472,16 @@ def default_parameters() -> VehicleParameters:
 
 
 def rigid_variant(params: VehicleParameters | None = None) -> VehicleParameters:
-    """The rigid reference variant of SPEC 2.2: m = 300, Iyy = 5e5, k_ec = 0, no bending coupling."""
+    """The rigid reference variant: m = 300, Iyy = 5e5, k_ec = 0, no bending coupling.
+
+    Its level trim at V = 7702.0808 ft/s, h = 85000 ft is a published reference point
+    (docs/vehicle.md, "Trim, linearisation, poles").
+
+    Parameters
+    ----------
+    params : VehicleParameters, optional
+        The set to start from (default: the shipped set); its rigid aerodynamics are kept.
+    """
     p = params or default_parameters()
     zeros3 = (0.0, 0.0, 0.0)
     out = p.replace(m=300.0, Iyy=5e5, CT_eta=zeros3, CL_eta=zeros3, CD_eta=zeros3, CM_eta=zeros3,
