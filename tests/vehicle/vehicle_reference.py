@@ -1,10 +1,10 @@
-"""Test helpers: the SPEC 2.2 flight conditions and an independent, plain-numpy implementation of
+"""Test helpers: the reference flight conditions of docs/vehicle.md and an independent, plain-numpy implementation of
 equations (1)-(11).
 
 (Imported as a top-level module: ``tests/vehicle`` has no ``__init__.py`` on purpose, because a
 package ``tests/control`` on ``sys.path`` would shadow python-control.)
 
-Written from SPEC 2.1 and the comments of ``fahv-parameters.toml`` only, reading coefficients by
+Written from the equations in docs/vehicle.md and the comments of ``fahv-parameters.toml`` only, reading coefficients by
 name (not through the flat array or its index constants). Every operation is complex-safe, so the
 complex-step derivative ``Im f(z + i h) / h`` gives the exact Jacobian to rounding, a reference for
 the finite-difference linearisation.
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-#: The reference flight conditions of SPEC 2.2.
+#: The reference flight conditions (docs/vehicle.md, "Trim, linearisation, poles").
 V_REF, H_REF = 7846.4, 85000.0
 V_RIGID = 7702.0808
 

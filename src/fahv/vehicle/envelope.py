@@ -1,4 +1,4 @@
-"""The flight envelope of the curve fit and the actuator limits (SPEC section 2.4), as data.
+"""The flight envelope of the curve fit and the actuator limits (docs/vehicle.md), as data.
 
 The curve fit is meaningful roughly for 7000 <= V <= 11000 ft/s, 70000 <= h <= 135000 ft,
 -5 deg <= alpha <= 10 deg and 0 < phi <= 1.2 (ours: phi > 1 is beyond stoichiometric). Actuator
@@ -62,7 +62,7 @@ _STATE_INDEX = {"V": 0, "h": 1, "alpha": 3}
 
 @dataclass(frozen=True)
 class Envelope:
-    """Envelope of validity of the curve fit and the actuator limits (SPEC 2.4). Angles in rad.
+    """Envelope of validity of the curve fit and the actuator limits. Angles in rad.
 
     The envelope bounds are inclusive except ``phi_min`` (``phi > phi_min`` is required, the fit's
     ``0 < phi``). Actuator limits are inclusive.

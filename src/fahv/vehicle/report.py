@@ -25,7 +25,7 @@ __all__ = ["Pole", "TrimReport", "label_poles", "trim_report", "provenance_line"
            "render_trim_report", "write_json"]
 
 SUBSTITUTE_NOTE = ("the canard and flexible-coupling coefficients are substitutes (the published "
-                   "values could not be obtained), see SPEC 2.2")
+                   "values could not be obtained), see docs/vehicle.md")
 
 
 @dataclass(frozen=True)
@@ -132,7 +132,7 @@ def trim_report(V: float = 7846.4, h: float = 85000.0, params: VehicleParameters
     params : VehicleParameters, path, or None
         The nominal set, or a TOML file to load it from (default: the shipped set).
     uncertainty : {"nominal", "plus30", "minus30", "random30"}
-        Aerodynamic uncertainty case applied to the truth model (SPEC 2.3).
+        Aerodynamic uncertainty case applied to the truth model (docs/vehicle.md).
     seed : int, optional
         Seed of ``random30``.
 

@@ -1,4 +1,4 @@
-"""Trim of the FAHV: steady flight at a given velocity and altitude (SPEC section 2).
+"""Trim of the FAHV: steady flight at a given velocity and altitude (docs/vehicle.md).
 
 A trim is a state and input at which every derivative of (1)-(6) except ``hdot`` vanishes. For
 given ``V``, ``h`` and flight path angle ``gamma`` (0: level flight) the unknowns are the angle of

@@ -1,4 +1,4 @@
-"""Aerodynamic-coefficient uncertainty (SPEC section 2.3).
+"""Aerodynamic-coefficient uncertainty of the truth model (docs/vehicle.md, "Uncertainty").
 
 A perturbation is data: a mapping from coefficient name to its relative error ``d``; the truth model
 uses ``c (1 + d)``. For a vector coefficient ``d`` may be a number (all elements) or a sequence with
