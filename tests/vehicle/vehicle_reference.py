@@ -1,11 +1,11 @@
-"""Test helpers: the reference flight conditions of docs/vehicle.md and an independent, plain-numpy implementation of
-equations (1)-(11).
+"""Test helpers: the reference flight conditions of docs/vehicle.md and an independent, plain-numpy
+implementation of equations (1)-(11).
 
 (Imported as a top-level module: ``tests/vehicle`` has no ``__init__.py`` on purpose, because a
 package ``tests/control`` on ``sys.path`` would shadow python-control.)
 
-Written from the equations in docs/vehicle.md and the comments of ``fahv-parameters.toml`` only, reading coefficients by
-name (not through the flat array or its index constants). Every operation is complex-safe, so the
+Written from the equations in docs/vehicle.md and the comments of ``fahv-parameters.toml`` only,
+reading coefficients by name (not through the flat array or its index constants). Every operation is complex-safe, so the
 complex-step derivative ``Im f(z + i h) / h`` gives the exact Jacobian to rounding, a reference for
 the finite-difference linearisation.
 """
