@@ -28,6 +28,7 @@ __all__ = [
     "AERO_COEFFICIENTS",
     "default_parameters",
     "load_parameters",
+    "parameters_from_dict",
     "N_PARAMS",
 ]
 
