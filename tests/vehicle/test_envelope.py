@@ -1,4 +1,4 @@
-"""The envelope of SPEC 2.4 as data, its messages and its compiled check."""
+"""The envelope of docs/vehicle.md as data, its messages and its compiled check."""
 
 from __future__ import annotations
 

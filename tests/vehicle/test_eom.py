@@ -69,7 +69,7 @@ def test_wrapper_accepts_parameters_or_array(params):
 
 
 def test_reference_initial_state_is_an_equilibrium(params):
-    """The paper's initial state with the SPEC 2.2 trim inputs (rounded) is very nearly at rest."""
+    """The paper's initial state with the reference trim inputs (rounded) is very nearly at rest."""
     x = np.array([7846.4, 85000.0, 0.0, 0.0219, 0.0, 0.594, 0.0, -0.0976, 0.0, -0.0335, 0.0])
     dx = plant_derivatives(0.0, x, [0.235621, 0.140465], params)
     assert np.max(np.abs(dx / np.array([32.17, 1, 4e-3, 4e-3, 1.0, 1, 450, 1, 2900, 1, 11900])))\

@@ -166,8 +166,8 @@ def test_override_per_call(sys, params, trim_ref):
 def test_interconnection_with_blocks_that_have_parameters(params, trim_ref):
     """python-control hands every block's parameters to every block: 'ignore' allows that."""
     x, u = _x_u(trim_ref)
-    hold = control.nlsys(None, lambda t, x_, u_, p: p["level"] * np.asarray(u_), inputs=["r0", "r1"],
-                         outputs=["phi", "delta_e"], name="hold", params={"level": 1.0})
+    hold = control.nlsys(None, lambda t, x_, u_, p: p["level"] * np.asarray(u_),
+                         inputs=["r0", "r1"], outputs=["phi", "delta_e"], name="hold", params={"level": 1.0})
     strict = control.interconnect([hold, plant_iosys(params, outputs=["V"])], inputs=["r0", "r1"],
                                   outputs=["V"])
     with pytest.raises(ParameterError, match=r"\['level'\]"):

@@ -1,4 +1,4 @@
-"""Linearisation (A, B) and the open-loop poles of SPEC 2.2."""
+"""Linearisation (A, B) and the open-loop poles of docs/vehicle.md."""
 
 from __future__ import annotations
 
@@ -65,7 +65,7 @@ def test_known_entries(params, trim_ref):
     assert A[6, 5] == pytest.approx(-params["omega"][0] ** 2, rel=1e-9)   # omega^2, not omega
 
 
-# Reference eigenvalues of SPEC 2.2 (default set at its trim). Each is matched to a distinct
+# Reference eigenvalues of docs/vehicle.md (default set at its trim). Each is matched to a distinct
 # computed pole with real and imaginary parts within 1 % -- with an absolute floor of 1e-3 1/s,
 # because the altitude pole is 0 and the phugoid sits on the imaginary axis (real part ~ -6e-6),
 # where a relative tolerance means nothing.
@@ -99,7 +99,7 @@ def test_open_loop_poles_default_set(params):
 
 
 def test_open_loop_poles_rigid_variant(rigid):
-    """SPEC 2.2: unstable short-period pole +1.694 1/s, stable -1.764 1/s."""
+    """docs/vehicle.md: unstable short-period pole +1.694 1/s, stable -1.764 1/s."""
     poles = open_loop_poles(rigid, V_RIGID, H_REF)
     real = poles[np.abs(poles.imag) < 1e-9]
     assert np.min(np.abs(real - 1.694)) <= 0.01 * 1.694

@@ -1,4 +1,4 @@
-"""Level-flight trim: the reference figures of SPEC 2.2 and clear failure."""
+"""Level-flight trim: the reference figures of docs/vehicle.md and clear failure."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from vehicle_reference import H_REF, V_REF, V_RIGID
 
 
 def test_default_trim_reference_figures(trim_ref):
-    """SPEC 2.2: alpha 0.0219000 rad, phi 0.235621, delta_e 0.140465 rad to every printed digit
+    """Reference: alpha 0.0219000 rad, phi 0.235621, delta_e 0.140465 rad to every printed digit
     (within half a unit of the last), eta to better than 4 significant digits."""
     tr = trim_ref
     assert tr.success
@@ -76,7 +76,7 @@ def test_static_bending_with_elastic_coupling(params):
 
 
 def test_rigid_variant_trim(trim_rigid):
-    """SPEC 2.2 rigid variant: alpha 1.6443 deg, phi 0.2681, delta_e 12.5392 deg (printed digits)."""
+    """Reference rigid variant: alpha 1.6443 deg, phi 0.2681, delta_e 12.5392 deg (printed digits)."""
     tr = trim_rigid
     assert abs(math.degrees(tr.alpha) - 1.6443) <= 5e-5
     assert abs(tr.phi - 0.2681) <= 5e-5

@@ -1,4 +1,4 @@
-"""Uncertainty (SPEC 2.3): the named cases change exactly the T, D, L, M coefficients, nothing else."""
+"""Uncertainty (docs/vehicle.md): the named cases change exactly the T, D, L, M coefficients only."""
 
 from __future__ import annotations
 
@@ -45,7 +45,7 @@ def test_plus_minus_30_scale_every_aero_coefficient_only(params, case, factor):
     for name in NON_AERO:
         assert truth[name] == params[name]
     assert truth.k_ec == params.k_ec == -1.0
-    # the eta terms are perturbed too (SPEC 2.3: "including the eta terms")
+    # the eta terms are perturbed too (docs/vehicle.md: "including the eta terms")
     np.testing.assert_allclose(truth["CL_eta"], np.multiply(params["CL_eta"], factor), rtol=1e-15)
     # the record of what was applied
     assert dict(truth.perturbation)["CM_a"] == pytest.approx(factor - 1.0)

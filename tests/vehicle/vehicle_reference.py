@@ -5,9 +5,9 @@ implementation of equations (1)-(11).
 package ``tests/control`` on ``sys.path`` would shadow python-control.)
 
 Written from the equations in docs/vehicle.md and the comments of ``fahv-parameters.toml`` only,
-reading coefficients by name (not through the flat array or its index constants). Every operation is complex-safe, so the
-complex-step derivative ``Im f(z + i h) / h`` gives the exact Jacobian to rounding, a reference for
-the finite-difference linearisation.
+reading coefficients by name (not through the flat array or its index constants). Every operation
+is complex-safe, so the complex-step derivative ``Im f(z + i h) / h`` gives the exact Jacobian to
+rounding, a reference for the finite-difference linearisation.
 """
 
 from __future__ import annotations
