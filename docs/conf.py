@@ -1,6 +1,6 @@
 """Sphinx configuration of the fahv documentation (MyST markdown pages, autodoc API pages).
 
-Build: ``sphinx-build -W -b html docs docs/_build/html`` (``tests/test_docs_build.py`` does this
+Build: ``sphinx-build -W -b html docs build/docs`` (``tests/test_docs_build.py`` does this
 with warnings as errors).
 
 Two small directives keep the site in step with the code without generated files:
@@ -43,7 +43,7 @@ extensions = [
 ]
 source_suffix = {".md": "markdown"}
 root_doc = "index"
-exclude_patterns = ["_build", "Thumbs.db", ".DS_Store"]
+exclude_patterns = ["_build", "build", "Thumbs.db", ".DS_Store"]
 
 myst_enable_extensions = ["dollarmath", "amsmath"]
 myst_heading_anchors = 3
