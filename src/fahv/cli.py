@@ -75,6 +75,10 @@ def trim(
 _FORMATS_HELP = "Time-history format: parquet, csv or mat (repeat for several)."
 
 
+_PROFILE_HELP = ("Realism profile: 'ideal' (the paper's loop), 'realistic' (sampled flight computer, "
+                 "noisy sensors, actuator dynamics) or a TOML file; default: the scenario's.")
+
+
 def _user_errors():
     from fahv.config import ConfigError
     from fahv.vehicle.parameters import ParameterError
@@ -94,6 +98,7 @@ def reproduce(
     duration: Optional[float] = typer.Option(
         None, "--duration", help="Override the scenario duration, s (default 300)."),
     fmt: list[str] = typer.Option(["parquet"], "--format", help=_FORMATS_HELP),
+    profile: Optional[str] = typer.Option(None, "--profile", help=_PROFILE_HELP),
 ) -> None:
     """Reproduce the paper's simulation study: Fig. 3, Fig. 4, metrics table and report."""
     from fahv.reproduce import reproduce_paper
@@ -110,14 +115,14 @@ def reproduce(
                    "and flexible-coupling coefficients)", markup=False, highlight=False,
                    soft_wrap=True)
         res = reproduce_paper(out, presets=preset, vehicle=vehicle, scenario=sc, formats=fmt,
-                              progress=lambda line: _out.print(line, markup=False,
+                              profile=profile, progress=lambda line: _out.print(line, markup=False,
                                                                highlight=False,
                                                                soft_wrap=True))
     except _user_errors() as exc:
         _fail(exc)
-    n_ok = sum(all(b["ok"] for b in r["bounds"]) for r in res["records"])
-    _out.print(f"{n_ok}/{len(res['records'])} runs met every bound; report: {out / 'report.md'}",
-               markup=False, highlight=False)
+    n_ok = sum(all(b["ok"] for b in r["requirements"]) for r in res["records"])
+    _out.print(f"{n_ok}/{len(res['records'])} runs met every requirement; report: "
+               f"{out / 'report.md'}", markup=False, highlight=False)
 
 
 @app.command()
@@ -132,8 +137,9 @@ def simulate(
     duration: Optional[float] = typer.Option(None, "--duration", help="Duration, s."),
     out: Optional[Path] = typer.Option(None, "--out", help="Save results into this folder."),
     fmt: list[str] = typer.Option(["parquet"], "--format", help=_FORMATS_HELP),
+    profile: Optional[str] = typer.Option(None, "--profile", help=_PROFILE_HELP),
 ) -> None:
-    """Run one closed-loop simulation and print its measures."""
+    """Run one closed-loop simulation and print its measures and requirement results."""
     from rich.table import Table
 
     from fahv.sim.run import simulate as _simulate
@@ -149,16 +155,26 @@ def simulate(
                                      ("duration", duration)) if v is not None}
         sc = sc.replace(**changes) if changes else sc
         vehicle = load_parameters(params) if params else None
-        r = _simulate(vehicle, controller, sc)
+        r = _simulate(vehicle, controller, sc, profile=profile)
         written = r.save(out, formats=fmt) if out else {}
     except _user_errors() as exc:
         _fail(exc)
-    table = Table(title=f"{r.config['controller']['name']} / {sc.uncertainty}: {r.status}")
+    from fahv.sim.requirements import check_requirements
+
+    table = Table(title=f"{r.config['controller']['name']} / {sc.uncertainty} / profile "
+                        f"{r.config['profile']['name']}: {r.status}")
     table.add_column("measure")
     table.add_column("value", justify="right")
     for k, v in r.metrics.items():
         table.add_row(k, f"{v:.6g}" if isinstance(v, float) else str(v))
     _out.print(table)
+    req = Table(title="requirements")
+    for col in ("requirement", "value", "limit", "unit", "met"):
+        req.add_column(col)
+    for c in check_requirements(r.metrics, sc.uncertainty):
+        req.add_row(c["name"], f"{c['value']:.4g}", f"{c['kind']} {c['limit']:.4g}", c["unit"],
+                    "yes" if c["ok"] else "NO")
+    _out.print(req)
     if r.message:
         _err.print(f"run stopped: {r.message}", markup=False, highlight=False, soft_wrap=True)
     for kind, p in written.items():
@@ -187,6 +203,7 @@ def montecarlo(
     scheduler: Optional[str] = typer.Option(
         None, "--scheduler", help="Dask scheduler address (default: this machine)."),
     no_worst: bool = typer.Option(False, "--no-worst", help="Skip the worst run's time history."),
+    profile: Optional[str] = typer.Option(None, "--profile", help=_PROFILE_HELP),
 ) -> None:
     """Monte Carlo robustness study over seeded coefficient draws (resumable, Dask optional)."""
     from fahv.control.settings import load_controller
@@ -210,7 +227,8 @@ def montecarlo(
         res = run_monte_carlo(runs, uncertainty=uncertainty, seed=seed,
                               vehicle=load_parameters(params) if params else None,
                               controller=load_controller(controller), scenario=sc,
-                              initial_offsets=offsets, random_theta0=random_theta0,
+                              profile=profile, initial_offsets=offsets,
+                              random_theta0=random_theta0,
                               batch_size=batch_size, out_dir=out, scheduler=scheduler)
         write_report(res, out, worst_history=not no_worst)
     except _user_errors() as exc:
@@ -219,6 +237,31 @@ def montecarlo(
     _out.print(f"{runs} runs: success rate {100 * s['success_rate']:.1f} %, completed "
                f"{100 * s['completed_rate']:.1f} %, worst run {res.worst_run()}; "
                f"summary: {out / 'summary.md'}", markup=False, highlight=False)
+
+
+@app.command()
+def realism(
+    out: Path = typer.Option(Path("results/realism"), "--out", help="Output folder."),
+    preset: list[str] = typer.Option(["default", "nominal-backstepping"], "--preset",
+                                     help="Controller preset(s) (repeat)."),
+    duration: Optional[float] = typer.Option(
+        None, "--duration", help="Override the scenario duration, s (default 300)."),
+) -> None:
+    """Realism study: each realism element alone and the whole 'realistic' profile, per preset and
+    case of the paper scenario, against the requirements."""
+    from fahv.realism import realism_study
+    from fahv.sim.scenario import paper_scenario
+
+    try:
+        sc = paper_scenario(duration=duration) if duration else paper_scenario()
+        res = realism_study(out, presets=preset, scenario=sc,
+                            progress=lambda line: _out.print(line, markup=False,
+                                                             highlight=False, soft_wrap=True))
+    except _user_errors() as exc:
+        _fail(exc)
+    n_ok = sum(r["met"] for r in res["records"])
+    _out.print(f"{n_ok}/{len(res['records'])} runs met every requirement; report: "
+               f"{out / 'realism.md'}", markup=False, highlight=False)
 
 
 def main() -> None:

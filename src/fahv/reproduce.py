@@ -1,4 +1,4 @@
-"""``fahv reproduce``: the paper's simulation study (SPEC section 5).
+"""``fahv reproduce``: the paper's simulation study.
 
 Runs the paper scenario for the uncertainty cases nominal, plus30 and minus30 with each controller
 preset, writes the paper's Fig. 3 and Fig. 4 (PNG and PDF), a metrics table (Markdown and CSV),
@@ -14,8 +14,9 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 from fahv.control.settings import controller_preset
-from fahv.sim.bounds import check_bounds
-from fahv.sim.results import atomic_write, jsonable
+from fahv.sim.profiles import RealismProfile, load_profile
+from fahv.sim.requirements import Requirements, all_met, check_requirements, default_requirements
+from fahv.sim.results import atomic_write, jsonable, md_escape
 from fahv.sim.run import simulate
 from fahv.sim.scenario import Scenario, paper_scenario
 from fahv.vehicle.parameters import VehicleParameters, default_parameters
@@ -31,7 +32,7 @@ PROVENANCE_TEXT = (
     "and the atmosphere are the public curve-fit set; m, Iyy and the modal data are literature "
     "values not checked against the primary table; the canard and flexible-coupling coefficients "
     "are SUBSTITUTES (the published values of the paper's reference [3] could not be obtained), "
-    "calibrated so that the paper's initial state is an exact trim (SPEC 2.2). Results therefore "
+    "calibrated so that the paper's initial state is an exact trim (docs/provenance.md). Results therefore "
     "show this controller on this substitute model, not the paper's exact vehicle."
 )
 
@@ -51,7 +52,7 @@ _TABLE_COLUMNS = [
     ("t saturated >10 s (s)", ("time_sat_phi_settled", "time_sat_delta_e_settled"), None),
     ("final e_V", "final_e_V", 1.0), ("final e_h", "final_e_h", 1.0),
     ("simulated (s)", "simulated_time", 1.0), ("wall (s)", "wall_time", 1.0),
-    ("bounds met", "bounds_met", None),
+    ("requirements met", "requirements_met", None),
 ]
 
 
@@ -80,8 +81,8 @@ def metrics_table_rows(records: Sequence[dict]) -> tuple[list[str], list[list]]:
                 row.append(rec[key])
             elif key == "status":
                 row.append(m["status"])
-            elif key == "bounds_met":
-                row.append(all(b["ok"] for b in rec["bounds"]))
+            elif key == "requirements_met":
+                row.append(all_met(rec["requirements"]))
             elif isinstance(key, tuple) and scale is None:
                 row.append(m[key[0]] + m[key[1]])
             elif isinstance(key, tuple):
@@ -102,6 +103,8 @@ def _markdown_table(header, rows) -> str:
 def reproduce_paper(out_dir: str | Path = "results/paper", *, presets: Sequence[str] = STUDY_PRESETS,
                     cases: Sequence[str] = STUDY_CASES, vehicle: VehicleParameters | None = None,
                     scenario: Scenario | None = None, formats: Sequence[str] = ("parquet",),
+                    profile: RealismProfile | str | None = None,
+                    requirements: Requirements | None = None,
                     progress: Callable[[str], None] | None = None) -> dict:
     """Run the paper study and write figures, tables, time histories and a report.
 
@@ -119,13 +122,17 @@ def reproduce_paper(out_dir: str | Path = "results/paper", *, presets: Sequence[
         Default: the paper scenario; its ``uncertainty`` is replaced by each case.
     formats : sequence of str
         Time-history formats (parquet, csv, mat).
+    profile : RealismProfile, ``"ideal"``, ``"realistic"`` or path, optional
+        Realism profile (default: the scenario's, ``ideal`` for the paper scenario).
+    requirements : Requirements, optional
+        Requirements each run is judged against (default: the shipped set).
     progress : callable, optional
         Called with a line of text after each run.
 
     Returns
     -------
     dict
-        ``records`` (per run: preset, case, metrics, bounds, message) and ``files`` written.
+        ``records`` (per run: preset, case, metrics, requirements, message) and ``files``.
     """
     from fahv.plots import figure_states, figure_tracking, save_figure
     import csv
@@ -135,6 +142,10 @@ def reproduce_paper(out_dir: str | Path = "results/paper", *, presets: Sequence[
     out.mkdir(parents=True, exist_ok=True)
     vehicle = vehicle or default_parameters()
     base = scenario or paper_scenario()
+    prof = load_profile(profile if profile is not None else base.profile)
+    prof = prof.with_overrides(base.profile_overrides)
+    base = base.replace(profile_overrides={})
+    requirements = requirements or default_requirements()
     records = []
     files: list[Path] = []
     t_start = time.perf_counter()
@@ -143,19 +154,20 @@ def reproduce_paper(out_dir: str | Path = "results/paper", *, presets: Sequence[
         results = {}
         for case in cases:
             sc = base.replace(uncertainty=case)
-            r = simulate(vehicle, ctrl, sc)
+            r = simulate(vehicle, ctrl, sc, profile=prof, requirements=requirements)
             results[case] = r
-            bounds = check_bounds(r.metrics, case)
-            rec = {"preset": preset, "case": case, "metrics": r.metrics, "bounds": bounds,
-                   "message": r.message, "evidence": stop_evidence(r) if not r.completed else ""}
+            checked = check_requirements(r.metrics, case, requirements)
+            rec = {"preset": preset, "case": case, "profile": prof.name, "metrics": r.metrics,
+                   "requirements": checked, "message": r.message,
+                   "evidence": stop_evidence(r) if not r.completed else ""}
             records.append(rec)
             files += list(r.save(out / "runs", formats=formats, stem=f"{preset}_{case}").values())
             if progress:
-                ok = all(b["ok"] for b in bounds)
+                ok = all_met(checked)
                 progress(f"{preset:20s} {case:8s} {r.status:14s} wall {r.wall_time:6.2f} s  "
                          f"max|e_h|>10s {r.metrics['max_abs_e_h_settled']:.3g} ft  "
                          f"max|e_V|>10s {r.metrics['max_abs_e_V_settled']:.3g} ft/s  "
-                         f"bounds {'met' if ok else 'NOT met'}")
+                         f"requirements {'met' if ok else 'NOT met'}")
         suffix = "" if preset == presets[0] else f"_{preset}"
         title = f"controller preset '{preset}'"
         files += save_figure(figure_tracking(results, title=title), out / f"fig3{suffix}")
@@ -174,7 +186,7 @@ def reproduce_paper(out_dir: str | Path = "results/paper", *, presets: Sequence[
         fh.write(md_table + "\n")
     files += [out / "metrics.csv", out / "metrics.md"]
     report = _report_text(records, md_table, vehicle, base, presets,
-                          time.perf_counter() - t_start)
+                          time.perf_counter() - t_start, prof, requirements)
     with atomic_write(out / "report.md", "w") as fh:
         fh.write(report)
     with atomic_write(out / "summary.json", "w") as fh:
@@ -228,12 +240,13 @@ def _baseline_comparison(records) -> list[str]:
     return out
 
 
-def _report_text(records, md_table, vehicle, scenario, presets, wall) -> str:
+def _report_text(records, md_table, vehicle, scenario, presets, wall, profile,
+                 requirements) -> str:
     lines = [
         "# Paper study: adaptive IT2 fuzzy output-feedback control of the FAHV",
         "",
         "Liu, Pu, Yi, *Adaptive Type-2 Fuzzy Output Feedback Control for Flexible Air-breathing "
-        "Hypersonic Vehicles*, simulation study (SPEC section 5) reproduced by `fahv reproduce`.",
+        "Hypersonic Vehicles*, simulation study reproduced by `fahv reproduce`.",
         "",
         "## Model data",
         "",
@@ -249,28 +262,32 @@ def _report_text(records, md_table, vehicle, scenario, presets, wall) -> str:
         f"RK4 step {scenario.dt} s; uncertainty cases: 0 % and +/-30 % in every T, D, L, M "
         "coefficient (the controller uses the nominal values).",
         "",
+        f"Realism profile `{md_escape(profile.name)}`"
+        + (" (the paper's loop: exact continuous measurements, continuous controller, instant "
+           "actuators)." if profile.is_ideal else f": {md_escape(profile.description)}."),
+        "",
         "## Measures",
         "",
         md_table,
         "",
-        "## Bounds (controller issue) per run",
+        f"## Requirements per run (`{md_escape(requirements.name)}`, docs/requirements.md)",
         "",
     ]
     for rec in records:
-        bad = [b for b in rec["bounds"] if not b["ok"]]
-        head = f"- **{rec['preset']} / {rec['case']}**: "
+        bad = [b for b in rec["requirements"] if not b["ok"]]
+        head = f"- **{md_escape(rec['preset'])} / {rec['case']}**: "
         m = rec["metrics"]
         if rec["message"]:
-            lines.append(head + f"the run was lost ({m['status']}), so no bound holds; before the "
-                         f"stop max |e_h| = {_fmt(m['max_abs_e_h'])} ft and max |e_V| = "
+            lines.append(head + f"the vehicle was lost ({m['status']}), so no requirement holds; "
+                         f"before the stop max |e_h| = {_fmt(m['max_abs_e_h'])} ft and max |e_V| = "
                          f"{_fmt(m['max_abs_e_V'])} ft/s.")
             lines.append(f"  - when: {rec['message']}")
             lines.append(f"  - why (evidence): {rec['evidence']}")
         elif not bad:
-            lines.append(head + "all bounds met.")
+            lines.append(head + "every requirement met.")
         else:
             lines.append(head + "not met: " + "; ".join(
-                f"{b['name']} = {_fmt(b['value'])} {b['unit']} (bound {_fmt(b['limit'])})"
+                f"`{b['name']}` = {_fmt(b['value'])} {b['unit']} ({b['kind']} {_fmt(b['limit'])})"
                 for b in bad))
     lines += _baseline_comparison(records)
     lines += [

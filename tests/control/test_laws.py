@@ -1,5 +1,5 @@
 """Each control law against a hand-evaluated case, and the whole control chain of the compiled
-right-hand side against an independent pure-Python evaluation of SPEC 4.1-4.5."""
+controller kernel against an independent pure-Python evaluation of (12)-(43)."""
 
 import math
 
@@ -12,7 +12,8 @@ from fahv.control.backstepping import (alpha_virtual, elevator_law, gamma_virtua
 from fahv.control.filters import second_order_filter
 from fahv.control.model import control_gains, control_oriented_model, quasi_static_eta
 from fahv.control.observer import observer_derivatives
-from fahv.sim import closed_loop as cl
+from fahv.control import fuzzy_backstepping as fb
+from fahv.sim import loop as lp
 from fahv.sim.run import prepare
 from fahv.sim.scenario import paper_scenario
 from fahv.vehicle.parameters import default_parameters
@@ -89,8 +90,8 @@ def cl_index(name):
     return LAYOUT[name].start
 
 
-def _hand_control_chain(z, p, c, y):
-    """Independent pure-Python evaluation of SPEC 4.1-4.5 for one closed-loop state.
+def _hand_control_chain(xc, meas, ref, p, c, y):
+    """Independent pure-Python evaluation of (12)-(42) for one controller state.
 
     ``y`` = fuzzy outputs (V, gamma, alpha, q) taken from the kernel (the fuzzy library is tested
     on its own). Returns phi, delta_e (saturated), alpha_d, q_d, gamma_d.
@@ -100,12 +101,12 @@ def _hand_control_chain(z, p, c, y):
                                      "CM_de", "CM_dc", "CD_a2", "CD_a", "CD_de2", "CD_de", "CD_0",
                                      "CD_dc2", "CD_dc", "k_ec")}
     vec = lambda n: p[cl_index(n):cl_index(n) + 3]
-    C = {n: c[i] for i, n in enumerate(cl.CONFIG_NAMES)}
-    V, h, q = z[0], z[1], z[4]
-    Vd, Vdd, hd, hdd = z[11:15]
-    hdot = z[16]
-    gh, ah = z[17], z[18]
-    gc, gcd, ac, acd, qc, qcd = z[19:25]
+    C = {n: c[i] for i, n in enumerate(fb.PARAMETER_NAMES)}
+    V, h, q = meas[0], meas[1], meas[2]
+    Vd, Vdd, hd, hdd = ref[0], ref[1], ref[3], ref[4]
+    hdot = xc[fb.C_HDOT_F]
+    gh, ah = xc[fb.C_GAMMA_HAT], xc[fb.C_ALPHA_HAT]
+    gc, gcd, ac, acd, qc, qcd = xc[fb.C_GAMMA_C:fb.C_QDOT_C + 1]
     rho = P["rho0"] * math.exp(-(h - P["h0"]) / P["hs"])
     qS = 0.5 * rho * V * V * P["S"]
     a = ah
@@ -155,52 +156,68 @@ def _hand_control_chain(z, p, c, y):
     return phi, de, alpha_d, q_d, gamma_d
 
 
-def test_closed_loop_control_chain_matches_hand_evaluation():
+def _kernel_inputs(run):
+    xc = run.z0[lp.Z_CTRL:].copy()
+    meas = np.array([run.z0[0], run.z0[1], run.z0[4], 0.0])
+    ref = np.array([run.z0[lp.Z_REF], run.z0[lp.Z_REF + 1], 0.0, run.z0[lp.Z_REF + 2],
+                    run.z0[lp.Z_REF + 3], 0.0])
+    return xc, meas, ref
+
+
+def _kernel(run, xc, meas, ref, pc=None):
+    pc = run.ctrl[0] if pc is None else pc
+    u = np.zeros(2)
+    dxc = np.zeros_like(xc)
+    diag = np.zeros(len(fb.DIAG_NAMES))
+    work = np.zeros(int(run.blocks[4][lp.LP_N_WORK]))
+    fb.fuzzy_backstepping_step(1.0, xc, meas, ref, pc, run.ctrl[1], work, u, dxc, diag)
+    return u, dxc, (lambda n: diag[fb.DIAG_NAMES.index(n)])
+
+
+def test_controller_kernel_control_chain_matches_hand_evaluation():
     run = prepare(scenario=paper_scenario(seed=3))
-    z = run.z0.copy()
+    xc, meas, ref = _kernel_inputs(run)
     rng = np.random.default_rng(0)
     # move away from the initial equilibrium: errors in every loop
-    z[0] += 3.0
-    z[1] -= 20.0
-    z[4] += 0.002
-    z[cl.Z_GAMMA_HAT] += 1e-3
-    z[cl.Z_ALPHA_HAT] += 2e-3
-    z[cl.Z_HDOT_F] = 15.0
-    z[cl.Z_GAMMADOT_C] = 1e-4
-    z[cl.Z_ALPHADOT_C] = -2e-4
-    z[cl.Z_QDOT_C] = 1e-3
-    z[cl.Z_THETA:] += 0.01 * rng.standard_normal(z.size - cl.Z_THETA)
-    dz = np.zeros_like(z)
-    diag = np.zeros(cl.N_DIAG)
-    work = np.zeros(z.size)
-    cl.closed_loop_rhs(1.0, z, run.p_truth, run.p_nom, run.c, run.fz, work, dz, diag)
-    y = [diag[cl.DIAG_NAMES.index(f"fuzzy_{k}")] for k in ("V", "gamma", "alpha", "q")]
-    phi, de, alpha_d, q_d, gamma_d = _hand_control_chain(z, run.p_nom, run.c, y)
-    D = lambda n: diag[cl.DIAG_NAMES.index(n)]
+    meas[0] += 3.0
+    meas[1] -= 20.0
+    meas[2] += 0.002
+    xc[fb.C_GAMMA_HAT] += 1e-3
+    xc[fb.C_ALPHA_HAT] += 2e-3
+    xc[fb.C_HDOT_F] = 15.0
+    xc[fb.C_GAMMADOT_C] = 1e-4
+    xc[fb.C_ALPHADOT_C] = -2e-4
+    xc[fb.C_QDOT_C] = 1e-3
+    xc[fb.C_THETA:] += 0.01 * rng.standard_normal(xc.size - fb.C_THETA)
+    u, dxc, D = _kernel(run, xc, meas, ref)
+    y = [D(f"fuzzy_{k}") for k in ("V", "gamma", "alpha", "q")]
+    phi, de, alpha_d, q_d, gamma_d = _hand_control_chain(xc, meas, ref, run.vehicle.to_array(),
+                                                         run.ctrl[0], y)
     assert D("gamma_d") == pytest.approx(gamma_d, rel=1e-12)
     assert D("alpha_d") == pytest.approx(alpha_d, rel=1e-10)
     assert D("q_d") == pytest.approx(q_d, rel=1e-10, abs=1e-14)
-    assert D("delta_e") == pytest.approx(de, rel=1e-10)
-    assert D("phi") == pytest.approx(phi, rel=1e-10)
+    # the commands are unlimited here; the fixed point used the limited values
+    assert min(max(u[1], run.ctrl[0][fb.P_DE_MIN]), run.ctrl[0][fb.P_DE_MAX]) == pytest.approx(
+        de, rel=1e-10)
+    assert min(max(u[0], run.ctrl[0][fb.P_PHI_MIN]), run.ctrl[0][fb.P_PHI_MAX]) == pytest.approx(
+        phi, rel=1e-10)
     # observer and adaptive-law derivatives use the same F_hat
-    assert dz[cl.Z_ALPHA_HAT] == pytest.approx(
-        D("F_hat_alpha") - D("g_gamma") * z[cl.Z_ALPHA_HAT] + z[4], rel=1e-12)
+    assert dxc[fb.C_ALPHA_HAT] == pytest.approx(
+        D("F_hat_alpha") - D("g_gamma") * xc[fb.C_ALPHA_HAT] + meas[2], rel=1e-12)
 
 
 def test_joint_solution_of_40_and_42_converges():
     """More fixed-point passes do not change the inputs beyond the contraction's residue."""
     run = prepare(scenario=paper_scenario())
-    z = run.z0.copy()
-    z[0] += 5.0
-    z[4] += 0.003
+    xc, meas, ref = _kernel_inputs(run)
+    meas[0] += 5.0
+    meas[2] += 0.003
     out = []
     for passes in (4, 30):
-        c = run.c.copy()
-        c[cl.CONFIG_NAMES.index("passes")] = passes
-        diag = np.zeros(cl.N_DIAG)
-        cl.closed_loop_rhs(1.0, z, run.p_truth, run.p_nom, c, run.fz, np.zeros(z.size),
-                           np.zeros(z.size), diag)
-        out.append((diag[cl.DIAG_NAMES.index("phi")], diag[cl.DIAG_NAMES.index("delta_e")]))
+        pc = run.ctrl[0].copy()
+        pc[fb.P_PASSES] = passes
+        u, _, _ = _kernel(run, xc, meas, ref, pc)
+        out.append((u[0], u[1]))
     assert out[0][0] == pytest.approx(out[1][0], rel=1e-6)
     assert out[0][1] == pytest.approx(out[1][1], rel=1e-6)
 

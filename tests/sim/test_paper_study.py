@@ -1,11 +1,11 @@
-"""Integration tests: the paper study with the default preset meets the controller issue's bounds."""
+"""Integration tests: the paper study with the default preset meets every requirement."""
 
 import math
 
 import numpy as np
 import pytest
 
-from fahv.sim.bounds import check_bounds
+from fahv.sim.requirements import all_met, check_requirements, default_requirements
 from fahv.sim.run import simulate
 from fahv.sim.scenario import paper_scenario
 
@@ -45,7 +45,11 @@ def test_default_preset_inputs_bending_envelope(paper_runs, case):
     for k in ("eta1", "eta2", "eta3"):
         assert np.all(np.isfinite(r[k])) and np.max(np.abs(r[k])) < 5.0
     assert m["in_envelope"]
-    assert all(b["ok"] for b in check_bounds(m, case))
+    checked = check_requirements(m, case)
+    assert all_met(checked), [c for c in checked if not c["ok"]]
+    # every requirement of the shipped file that applies to the case was checked, by name
+    assert [c["name"] for c in checked] == [
+        q.name for q in default_requirements().items if q.applies(case)]
 
 
 def test_references_reach_the_commands(paper_runs):
@@ -70,7 +74,7 @@ def test_other_presets_run_and_report(preset):
 
 
 def test_paper_preset_loses_the_vehicle_cleanly():
-    """SPEC 4.7: beta_k = 1 and theta(0) ~ U[-1, 1] as printed cannot fly this model."""
+    """beta_k = 1 and theta(0) ~ U[-1, 1] as printed in the paper cannot fly this model."""
     r = simulate(controller="paper", scenario=paper_scenario())
     assert r.status == "left envelope"
     assert "alpha" in r.message or "V" in r.message or "h" in r.message

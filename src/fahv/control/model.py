@@ -17,7 +17,8 @@ from fahv.vehicle.parameters import (
     I_ZT,
 )
 
-__all__ = ["quasi_static_eta", "control_oriented_model", "control_gains"]
+__all__ = ["quasi_static_eta", "control_oriented_model", "control_gains", "control_oriented_model_at",
+           "control_gains_at", "dynamic_pressure_area"]
 
 
 @njit(cache=True)
@@ -52,13 +53,24 @@ def quasi_static_eta(qS, alpha_hat, delta_e, delta_c, p):
 
 
 @njit(cache=True)
+def dynamic_pressure_area(V, h, p):
+    """qbar S, lbf/ft (shared by every term of the control-oriented model at one instant)."""
+    return dynamic_pressure(V, h, p) * p[I_S]
+
+
+@njit(cache=True)
 def control_gains(V, h, alpha_hat, p):
     """Input gains of (12), (14), (16): (g_V(alpha_hat), g_gamma, g_q); g_alpha = 1.
 
     g_V = (qbar S/m) CT_phi(alpha_hat), g_gamma = qbar S CL_a/(m V),
     g_q = (qbar S cbar/Iyy)(CM_de + k_ec CM_dc).
     """
-    qS = dynamic_pressure(V, h, p) * p[I_S]
+    return control_gains_at(dynamic_pressure_area(V, h, p), V, alpha_hat, p)
+
+
+@njit(cache=True)
+def control_gains_at(qS, V, alpha_hat, p):
+    """:func:`control_gains` for a given qbar S."""
     ct_phi, _ = thrust_coefficients(alpha_hat, p)
     g_V = qS / p[I_M] * ct_phi
     g_gamma = qS * p[I_CL_A] / (p[I_M] * V)
@@ -80,7 +92,13 @@ def control_oriented_model(V, h, alpha_hat, gamma_hat, phi, delta_e, quasi_stati
     -------
     (f_V, f_gamma, f_q, eta1_qs, eta2_qs, eta3_qs)
     """
-    qS = dynamic_pressure(V, h, p) * p[I_S]
+    return control_oriented_model_at(dynamic_pressure_area(V, h, p), V, alpha_hat, gamma_hat, phi,
+                                     delta_e, quasi_static, p)
+
+
+@njit(cache=True)
+def control_oriented_model_at(qS, V, alpha_hat, gamma_hat, phi, delta_e, quasi_static, p):
+    """:func:`control_oriented_model` for a given qbar S (computed once per controller update)."""
     m = p[I_M]
     delta_c = p[I_K_EC] * delta_e
     a = alpha_hat

@@ -1,12 +1,14 @@
 """Monte Carlo robustness studies: seeded draws of the truth model, batch runs, resume, Dask.
 
 Run ``i`` of a study with seed ``S`` uses its own seed ``run_seed = SeedSequence([S, i])``, from
-which it draws the coefficient errors (SPEC 2.3), and as options the initial-state offsets and the
-initial adaptive weights; so every run can be re-simulated on its own (:meth:`MonteCarloResult.rerun`)
-and a study's results do not depend on the batch size, the resume points or the scheduler.
+which it draws the coefficient errors (docs/vehicle.md, uncertainty), and as options the
+initial-state offsets and the initial adaptive weights; its sensor noise and turbulence are keyed
+by (study seed, run index). So every run can be re-simulated on its own
+(:meth:`MonteCarloResult.rerun`) and a study's results do not depend on the batch size, the resume
+points or the scheduler.
 
-Batches run in parallel through :func:`fahv.sim.closed_loop.integrate_batch` (``numba.prange`` over
-runs, the same compiled kernels as a single run). Each finished batch is saved atomically in
+The runs of a batch are integrated in parallel, one thread per core, by the same compiled loop
+as a single run (:func:`fahv.sim.loop.integrate_many`). Each finished batch is saved atomically in
 ``<out>/batches/``; running the same study again continues from what was finished.
 """
 
@@ -24,10 +26,12 @@ import numpy as np
 
 from fahv.config import ConfigError, to_mapping
 from fahv.control.settings import ControllerSettings
-from fahv.sim import closed_loop as cl
-from fahv.sim.bounds import check_bounds
-from fahv.sim.results import jsonable, atomic_write, atomic_write_via, metrics_from_raw
-from fahv.sim.run import resolve_inputs, prepare, simulate
+from fahv.sim import loop as lp
+from fahv.sim.profiles import RealismProfile, load_profile
+from fahv.sim.requirements import (Requirements, check_requirements, default_requirements,
+                                   failed_names)
+from fahv.sim.results import jsonable, atomic_write, atomic_write_via, md_escape, metrics_from_raw
+from fahv.sim.run import as_controller_block, resolve_inputs, prepare, run_prepared
 from fahv.sim.scenario import Scenario
 from fahv.vehicle.envelope import envelope_message
 from fahv.vehicle.eom import STATE_NAMES
@@ -94,46 +98,44 @@ class MonteCarloStudy:
 
 
 def draw_run(study: MonteCarloStudy, index: int, vehicle: VehicleParameters,
-             controller: ControllerSettings, scenario: Scenario, sizes: tuple[int, ...]):
+             controller, scenario: Scenario, sizes: tuple[int, ...] | None):
     """The random inputs of one run: (truth parameters, initial offsets, theta0 or None)."""
     rs = run_seed(study.seed, index)
     truth = apply_perturbation(vehicle, uncertainty_case(study.uncertainty, rs))
     rng = np.random.default_rng([rs, 1])
     offsets = {k: float(rng.uniform(-w, w)) for k, w in sorted(study.initial_offsets.items())}
-    theta0 = controller.theta0(rs, sizes) if study.random_theta0 else None
+    theta0 = None
+    if study.random_theta0:
+        if not isinstance(controller, ControllerSettings) or sizes is None:
+            raise ConfigError("random_theta0 applies only to the fuzzy backstepping controller")
+        theta0 = controller.theta0(rs, sizes)
     return truth, offsets, theta0
 
 
-def _run_batch(vehicle, controller, scenario, study, indices) -> dict[str, np.ndarray]:
+def _prepare_run(vehicle, controller, scenario, study, profile, requirements, index, sizes):
+    truth, offsets, theta0 = draw_run(study, index, vehicle, controller, scenario, sizes)
+    return prepare(vehicle, controller, scenario, profile=profile, truth=truth,
+                   initial_offset=offsets, theta0=theta0, requirements=requirements,
+                   noise_key=(study.seed, index), check_step=False)
+
+
+def _run_batch(vehicle, controller, scenario, study, indices, profile=None,
+               requirements=None) -> dict[str, np.ndarray]:
     """Integrate the runs ``indices`` as one compiled batch (also the Dask task)."""
-    base = prepare(vehicle, controller, scenario)
-    runs = []
-    for i in indices:
-        truth, offsets, theta0 = draw_run(study, i, vehicle, controller, scenario, base.theta_sizes)
-        runs.append(prepare(vehicle, controller, scenario, truth=truth, initial_offset=offsets,
-                            theta0=theta0))
-    R = len(runs)
-    z0 = np.stack([r.z0 for r in runs])
-    p_truth = np.stack([r.p_truth for r in runs])
+    base = prepare(vehicle, controller, scenario, profile=profile, requirements=requirements)
+    sizes = getattr(base.controller, "theta_sizes", None)
+    runs = [_prepare_run(vehicle, controller, scenario, study, profile, requirements, i, sizes)
+            for i in indices]
     sc = scenario
     decim = int(round(study.trace_dt / sc.dt))
     n_out = sc.n_steps // decim + 2
-    out_t = np.zeros((R, n_out))
-    sel = np.array([cl.DIAG_NAMES.index(n) for n in TRACE_CHANNELS], dtype=np.int64)
-    out_d = np.zeros((R, n_out, sel.size))
-    metrics = np.zeros((R, cl.N_METRICS))
-    status = np.zeros(R, dtype=np.int64)
-    steps = np.zeros(R, dtype=np.int64)
-    code = np.zeros(R, dtype=np.int64)
-    z_final = np.zeros_like(z0)
+    sel = np.array([base.diag_columns.index(n) for n in TRACE_CHANNELS], dtype=np.int64)
     t0 = time.perf_counter()
-    cl.integrate_batch(z0, sc.dt, sc.n_steps, decim, p_truth, base.p_nom, base.c, base.fz,
-                       base.env, out_t, out_d, sel, metrics, status, steps, code, z_final)
+    res = lp.integrate_many(base.loop, runs, sc.dt, sc.n_steps, decim, sel, n_out)
     wall = time.perf_counter() - t0
     ndl = np.array([net_direct_lift(r.truth) for r in runs])
-    return {"index": np.asarray(indices, dtype=np.int64), "metrics": metrics, "status": status,
-            "steps": steps, "env_code": code, "z_final": z_final, "trace_t": out_t,
-            "trace": out_d, "net_direct_lift": ndl, "wall": np.array(wall)}
+    return {"index": np.asarray(indices, dtype=np.int64), **res, "net_direct_lift": ndl,
+            "wall": np.array(wall)}
 
 
 def _savez(path, arrays: dict) -> None:
@@ -141,10 +143,11 @@ def _savez(path, arrays: dict) -> None:
         np.savez(fh, **arrays)
 
 
-def _study_hash(vehicle, controller, scenario, study) -> str:
+def _study_hash(vehicle, controller, scenario, study, profile, requirements) -> str:
     blob = json.dumps(jsonable({
-        "vehicle": vehicle.as_dict(), "controller": to_mapping(controller),
-        "scenario": to_mapping(scenario),
+        "vehicle": vehicle.as_dict(), "controller": as_controller_block(controller).describe(),
+        "scenario": to_mapping(scenario), "profile": to_mapping(profile),
+        "requirements": [to_mapping(r) for r in requirements.items],
         "study": {k: v for k, v in to_mapping(study).items() if k != "n_runs"},
     }), sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
@@ -158,7 +161,7 @@ class MonteCarloResult:
     ----------
     runs : list of dict
         One record per run: ``run``, ``run_seed``, ``status``, ``message``, every measure,
-        ``net_direct_lift`` and ``success`` (all bounds of the controller issue met).
+        ``net_direct_lift``, ``success`` (every requirement met) and ``failed_requirements``.
     trace_t : ndarray (samples,)
         Times of the stored traces.
     traces : dict
@@ -174,8 +177,10 @@ class MonteCarloResult:
     traces: dict
     study: MonteCarloStudy
     vehicle: VehicleParameters
-    controller: ControllerSettings
+    controller: Any
     scenario: Scenario
+    profile: RealismProfile | None = None
+    requirements: Requirements | None = None
     wall_time: float = math.nan
     compute_time: float = math.nan
     out_dir: Path | None = None
@@ -204,34 +209,45 @@ class MonteCarloResult:
             if v.size:
                 out["percentiles"][col] = dict(zip(("min", "p5", "p50", "p95", "max"),
                                                    map(float, np.percentile(v, [0, 5, 50, 95, 100]))))
-        out["failed_bounds"] = {}
+        out["failed_requirements"] = {}
         for r in self.runs:
-            for name in r["failed_bounds"]:
-                out["failed_bounds"][name] = out["failed_bounds"].get(name, 0) + 1
+            for name in r["failed_requirements"]:
+                out["failed_requirements"][name] = out["failed_requirements"].get(name, 0) + 1
         ndl = df["net_direct_lift"].to_numpy()
         out["net_direct_lift_positive_rate"] = float(np.mean(ndl > 0))
         return out
 
     def worst_run(self) -> int:
-        """Index of the worst run: stopped runs first, then the largest ratio measure/bound."""
-        def score(r):
-            if r["status"] != "completed":
-                return (1, -r["simulated_time"])
-            return (0, max(r["max_abs_e_h_settled"] / 3.0, r["max_abs_e_V_settled"] / 1.5,
-                           r["max_abs_e_h"] / 5.0, r["max_abs_e_V"] / 2.0))
-        return int(max(self.runs, key=score)["run"])
+        """Index of the worst run: stopped runs first, then the largest ratio of a tracking
+        measure to its requirement's limit."""
+        return int(max(self.runs, key=lambda r: _severity(r, self.requirements))["run"])
 
     def rerun(self, index: int, **scenario_changes):
-        """Re-simulate run ``index`` alone with full time histories (same draws)."""
+        """Re-simulate run ``index`` alone with full time histories (same draws, same noise)."""
         sc = self.scenario.replace(**scenario_changes) if scenario_changes else self.scenario
-        base = prepare(self.vehicle, self.controller, sc)
-        truth, offsets, theta0 = draw_run(self.study, index, self.vehicle, self.controller, sc,
-                                          base.theta_sizes)
-        return simulate(self.vehicle, self.controller, sc, truth=truth, initial_offset=offsets,
-                        theta0=theta0)
+        base = prepare(self.vehicle, self.controller, sc, profile=self.profile,
+                       requirements=self.requirements)
+        run = _prepare_run(self.vehicle, self.controller, sc, self.study, self.profile,
+                           self.requirements, index, getattr(base.controller, "theta_sizes", None))
+        return run_prepared(run)
 
 
-def _records(batch: dict, study: MonteCarloStudy, scenario: Scenario) -> list[dict]:
+TRACKING_MEASURES = ("max_abs_e_h_settled", "max_abs_e_V_settled", "max_abs_e_h", "max_abs_e_V")
+
+
+def _severity(r: dict, requirements: Requirements | None):
+    """Sort key of a run's badness: stopped first (earliest stop worst), then the largest ratio of
+    a tracking measure to its requirement's limit."""
+    if r["status"] != "completed":
+        return (1, -r["simulated_time"])
+    reqs = requirements or default_requirements()
+    ratios = [r[q.measure] / q.max for q in reqs.items
+              if q.measure in TRACKING_MEASURES and q.max]
+    return (0, max(ratios) if ratios else 0.0)
+
+
+def _records(batch: dict, study: MonteCarloStudy, scenario: Scenario,
+             requirements: Requirements) -> list[dict]:
     recs = []
     for k, i in enumerate(batch["index"]):
         st = int(batch["status"][k])
@@ -243,17 +259,17 @@ def _records(batch: dict, study: MonteCarloStudy, scenario: Scenario) -> list[di
             m["final_e_V"] = float(trace[last, 0])
             m["final_e_h"] = float(trace[last, 1])
         msg = ""
-        if st != cl.STATUS_OK:
+        if st != lp.STATUS_OK:
             t_stop = int(batch["steps"][k]) * scenario.dt
-            what = envelope_message(int(batch["env_code"][k])) if st == cl.STATUS_ENVELOPE \
+            what = envelope_message(int(batch["env_code"][k])) if st == lp.STATUS_ENVELOPE \
                 else "non-finite value"
             msg = f"stopped at t = {t_stop:.3f} s: {what}"
-        bounds = check_bounds(m, study.uncertainty)
+        checked = check_requirements(m, study.uncertainty, requirements)
         rec = {"run": int(i), "run_seed": run_seed(study.seed, int(i)), "message": msg,
                "net_direct_lift": float(batch["net_direct_lift"][k])}
         rec.update(m)
-        rec["success"] = all(b["ok"] for b in bounds)
-        rec["failed_bounds"] = [b["name"] for b in bounds if not b["ok"]]
+        rec["failed_requirements"] = failed_names(checked)
+        rec["success"] = not rec["failed_requirements"]
         recs.append(rec)
     return recs
 
@@ -262,6 +278,8 @@ def run_monte_carlo(n_runs: int = 100, *, uncertainty: str = "random30", seed: i
                     vehicle: VehicleParameters | str | None = None,
                     controller: ControllerSettings | str | None = None,
                     scenario: Scenario | str | None = None,
+                    profile: RealismProfile | str | None = None,
+                    requirements: Requirements | None = None,
                     initial_offsets: Mapping[str, float] | None = None,
                     random_theta0: bool = False, batch_size: int = 20, trace_dt: float = 0.5,
                     out_dir: str | Path | None = None, scheduler: str | Any | None = None,
@@ -282,6 +300,10 @@ def run_monte_carlo(n_runs: int = 100, *, uncertainty: str = "random30", seed: i
         Default: the ``default`` preset.
     scenario : Scenario, ``"paper"`` or path, optional
         Default: the paper scenario (its uncertainty is replaced by the study's draws).
+    profile : RealismProfile, ``"ideal"``, ``"realistic"`` or path, optional
+        Realism profile (default: the scenario's); noise is keyed by (seed, run index).
+    requirements : Requirements, optional
+        What success means (default: the shipped requirements).
     initial_offsets : mapping, optional
         State name -> half-width of a uniform initial offset.
     random_theta0 : bool
@@ -304,6 +326,11 @@ def run_monte_carlo(n_runs: int = 100, *, uncertainty: str = "random30", seed: i
     MonteCarloResult
     """
     vehicle, controller, scenario = resolve_inputs(vehicle, controller, scenario)
+    prof = load_profile(profile if profile is not None else scenario.profile)
+    prof = prof.with_overrides(scenario.profile_overrides)
+    scenario = scenario.replace(profile_overrides={})
+    requirements = requirements or default_requirements()
+    prepare(vehicle, controller, scenario, profile=prof, requirements=requirements)  # checks
     study = MonteCarloStudy(n_runs=n_runs, uncertainty=uncertainty, seed=seed,
                             initial_offsets=dict(initial_offsets or {}), random_theta0=random_theta0,
                             trace_dt=trace_dt, batch_size=batch_size)
@@ -317,7 +344,7 @@ def run_monte_carlo(n_runs: int = 100, *, uncertainty: str = "random30", seed: i
         out = Path(out_dir)
         bdir = out / "batches"
         bdir.mkdir(parents=True, exist_ok=True)
-        h = _study_hash(vehicle, controller, scenario, study)
+        h = _study_hash(vehicle, controller, scenario, study, prof, requirements)
         meta = out / "study.json"
         if meta.exists():
             old = json.loads(meta.read_text())
@@ -327,8 +354,9 @@ def run_monte_carlo(n_runs: int = 100, *, uncertainty: str = "random30", seed: i
                     "--out folder or delete it to start again")
         with atomic_write(meta, "w") as fh:
             json.dump(jsonable({"hash": h, "study": to_mapping(study),
-                                 "controller": to_mapping(controller),
+                                 "controller": as_controller_block(controller).describe(),
                                  "scenario": to_mapping(scenario),
+                                 "profile": to_mapping(prof),
                                  "vehicle": vehicle.name}), fh, indent=2)
         for k, idx in enumerate(batches):
             f = bdir / f"batch_{idx[0]:06d}_{len(idx):04d}.npz"
@@ -362,14 +390,15 @@ def run_monte_carlo(n_runs: int = 100, *, uncertainty: str = "random30", seed: i
     try:
         if scheduler is None:
             for k in todo:
-                _finish(k, _run_batch(vehicle, controller, scenario, study, batches[k]))
+                _finish(k, _run_batch(vehicle, controller, scenario, study, batches[k], prof,
+                                      requirements))
         else:
             from dask.distributed import Client, as_completed
 
             client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
             try:
                 futs = {client.submit(_run_batch, vehicle, controller, scenario, study, batches[k],
-                                      pure=False, key=f"fahv-mc-{k}-{time.time_ns()}"): k
+                                      prof, requirements, pure=False, key=f"fahv-mc-{k}-{time.time_ns()}"): k
                         for k in todo}
                 for fut in as_completed(futs):
                     _finish(futs[fut], fut.result())
@@ -386,7 +415,7 @@ def run_monte_carlo(n_runs: int = 100, *, uncertainty: str = "random30", seed: i
     trace_t = None
     for k in range(len(batches)):
         res = done[k]
-        runs += _records(res, study, scenario)
+        runs += _records(res, study, scenario, requirements)
         for j, n in enumerate(TRACE_CHANNELS):
             traces[n].append(res["trace"][:, :, j])
         if trace_t is None:
@@ -395,7 +424,7 @@ def run_monte_carlo(n_runs: int = 100, *, uncertainty: str = "random30", seed: i
     traces = {n: np.concatenate(v, axis=0) for n, v in traces.items()}
     return MonteCarloResult(runs=runs, trace_t=trace_t, traces=traces, study=study,
                             vehicle=vehicle, controller=controller, scenario=scenario,
-                            wall_time=wall,
+                            profile=prof, requirements=requirements, wall_time=wall,
                             compute_time=float(sum(float(done[k].get("wall", np.nan))
                                                    for k in range(len(batches)))),
                             out_dir=Path(out_dir) if out_dir else None)
@@ -412,7 +441,7 @@ def write_report(result: MonteCarloResult, out_dir: str | Path, *, worst_history
     files: list[Path] = []
     df = result.to_dataframe()
     df_out = df.copy()
-    df_out["failed_bounds"] = df_out["failed_bounds"].map(lambda v: "; ".join(v))
+    df_out["failed_requirements"] = df_out["failed_requirements"].map(lambda v: "; ".join(v))
     atomic_write_via(out / "runs.parquet", lambda tmp: df_out.to_parquet(tmp, index=False))
     atomic_write_via(out / "runs.csv", lambda tmp: df_out.to_csv(tmp, index=False))
     files += [out / "runs.parquet", out / "runs.csv"]
@@ -423,15 +452,19 @@ def write_report(result: MonteCarloResult, out_dir: str | Path, *, worst_history
     summ["study"] = to_mapping(result.study)
     summ["controller"] = result.controller.name
     summ["scenario"] = result.scenario.name
+    summ["profile"] = result.profile.name if result.profile else "ideal"
+    summ["requirements"] = result.requirements.name if result.requirements else ""
     summ["model_data"] = ("public curve fit with SUBSTITUTE canard and flexible-coupling "
-                          "coefficients (SPEC 2.2)")
+                          "coefficients (docs/provenance.md)")
     with atomic_write(out / "summary.json", "w") as fh:
         json.dump(jsonable(summ), fh, indent=2)
     lines = [f"# Monte Carlo study: {len(df)} runs, uncertainty {result.study.uncertainty}, "
              f"seed {result.study.seed}", "",
-             f"Controller `{result.controller.name}`, scenario `{result.scenario.name}`. Model data: "
-             "public curve fit with **substitute** canard and flexible-coupling coefficients.", "",
-             f"- success rate (all bounds of the controller issue met): "
+             f"Controller `{md_escape(result.controller.name)}`, scenario "
+             f"`{md_escape(result.scenario.name)}`, realism profile `{md_escape(summ['profile'])}`. "
+             "Model data: public curve fit with **substitute** canard and flexible-coupling "
+             "coefficients.", "",
+             f"- success rate (every requirement of `{md_escape(summ['requirements'])}` met): "
              f"{100 * summ['success_rate']:.1f} %",
              f"- completed inside the envelope: {100 * summ['completed_rate']:.1f} %",
              f"- runs with net direct lift CL_de + k_ec CL_dc > 0: "
@@ -440,9 +473,9 @@ def write_report(result: MonteCarloResult, out_dir: str | Path, *, worst_history
              f"- integration time summed over batches: {result.compute_time:.1f} s "
              f"(this call: {result.wall_time:.1f} s)", "",
              "Angles in the table below are in degrees (rad in summary.json).", ""]
-    if summ["failed_bounds"]:
-        lines += ["Bounds missed (runs): " + ", ".join(f"{k}: {v}" for k, v in
-                                                     summ["failed_bounds"].items()), ""]
+    if summ["failed_requirements"]:
+        lines += ["Requirements missed (runs): " + ", ".join(
+            f"{k}: {v}" for k, v in summ["failed_requirements"].items()), ""]
     lines += ["| measure | min | 5 % | 50 % | 95 % | max |", "|---|---|---|---|---|---|"]
     angles = ("alpha", "gamma", "delta_e", "q_")
     for name, p in summ["percentiles"].items():
@@ -459,23 +492,21 @@ def write_report(result: MonteCarloResult, out_dir: str | Path, *, worst_history
     rows = np.flatnonzero(completed)
     if rows.size:
         # the envelope of the runs that flew the whole scenario; stopped runs are counted in the title
-        scores = [max(r["max_abs_e_h_settled"] / 3.0, r["max_abs_e_V_settled"] / 1.5)
-                  for r in (result.runs[i] for i in rows)]
+        scores = [_severity(result.runs[i], result.requirements)[1] for i in rows]
         k = int(np.argmax(scores))
         files += save_figure(figure_error_envelope(
             result.trace_t, result.traces["e_V"][rows], result.traces["e_h"][rows], worst=k,
             worst_label=f"worst completed run ({int(rows[k])})",
             title=f"{rows.size} completed runs ({len(df) - rows.size} left the envelope, not shown)"),
             out / "error_envelope")
-    deg = 180 / math.pi
-    cols = {"max |e_h| >10 s (ft)": df["max_abs_e_h_settled"],
-            "max |e_V| >10 s (ft/s)": df["max_abs_e_V_settled"],
-            "max |e_h| (ft)": df["max_abs_e_h"], "max |e_V| (ft/s)": df["max_abs_e_V"],
-            "max |alpha err| >10 s (deg)": df["max_abs_alpha_error_settled"] * deg,
-            "max |gamma err| >10 s (deg)": df["max_abs_gamma_error_settled"] * deg}
-    limits = {"max |e_h| >10 s (ft)": 3.0, "max |e_V| >10 s (ft/s)": 1.5, "max |e_h| (ft)": 5.0,
-              "max |e_V| (ft/s)": 2.0, "max |alpha err| >10 s (deg)": 0.25,
-              "max |gamma err| >10 s (deg)": 0.05}
+    reqs = (result.requirements or default_requirements()).applicable(result.study.uncertainty)
+    cols, limits = {}, {}
+    for q in reqs:
+        if q.max is None or q.measure not in df.columns:
+            continue
+        label = f"{q.name} ({q.unit})" if q.unit else q.name
+        cols[label] = df[q.measure]
+        limits[label] = q.max
     files += save_figure(figure_histograms(cols, limits=limits), out / "histograms")
     if worst_history:
         r = result.rerun(worst)

@@ -1,4 +1,4 @@
-"""Simulation results: labelled time histories, the measures of SPEC section 5, and export.
+"""Simulation results: labelled time histories, the run measures, and export.
 
 Files are written to a temporary name in the target folder and renamed into place, so an
 interrupted save never leaves a truncated file that looks complete.
@@ -18,15 +18,16 @@ from typing import Any, Iterable
 import numpy as np
 
 from fahv.config import to_mapping
-from fahv.sim import closed_loop as cl
+from fahv.sim import loop as lp
 from fahv.vehicle.eom import STATE_NAMES
 
 __all__ = ["SimulationResult", "atomic_write", "atomic_write_via", "jsonable", "check_formats",
+           "md_escape",
            "STATUS_TEXT", "metrics_from_raw"]
 
-STATUS_TEXT = {cl.STATUS_OK: "completed", cl.STATUS_NONFINITE: "non-finite",
-               cl.STATUS_ENVELOPE: "left envelope"}
-COLUMN_NAMES = tuple(STATE_NAMES) + cl.CONTROLLER_STATE_NAMES
+STATUS_TEXT = {lp.STATUS_OK: "completed", lp.STATUS_NONFINITE: "non-finite",
+               lp.STATUS_ENVELOPE: "left envelope"}
+RAD2DEG = 180.0 / math.pi
 
 
 @contextlib.contextmanager
@@ -65,12 +66,19 @@ def atomic_write_via(path: str | Path, writer) -> None:
 
 def metrics_from_raw(m: np.ndarray, dt: float, final_diag: np.ndarray | None,
                      status: int, wall_time: float | None = None) -> dict[str, float | bool | str]:
-    """The measures of SPEC 5 from the accumulator array of the compiled loop."""
-    idx = {n: i for i, n in enumerate(cl.METRIC_NAMES)}
+    """The run measures from the accumulator array of the compiled loop.
+
+    Internal units (ft, ft/s, rad, rad/s), plus the derived measures the requirements use:
+    ``*_deg`` angles in degrees, ``time_at_limit_settled`` (s), ``max_abs_eta``,
+    ``rms_q_hp_final_deg`` (deg/s, the oscillation measure), ``rms_delta_e_rate_final_deg``
+    (deg/s) and ``completed`` (1 or 0).
+    """
+    idx = {n: i for i, n in enumerate(lp.METRIC_NAMES)}
     n_all = max(m[idx["n_steps"]], 1.0)
     n_set = m[idx["n_steps_settled"]]
+    n_fin = m[idx["n_steps_final"]]
     out: dict[str, Any] = {}
-    for name in cl.METRIC_NAMES:
+    for name in lp.METRIC_NAMES:
         if name.startswith("sum_sq") or name.startswith("n_steps"):
             continue
         out[name] = float(m[idx[name]])
@@ -80,13 +88,22 @@ def metrics_from_raw(m: np.ndarray, dt: float, final_diag: np.ndarray | None,
     out["rms_e_h_settled"] = math.sqrt(m[idx["sum_sq_e_h_settled"]] / n_set) if n_set else math.nan
     if n_set == 0:
         for name in list(out):
-            if name.endswith("_settled") and not name.startswith("time_sat"):
+            if name.endswith("_settled") and not name.startswith("time_"):
                 out[name] = math.nan
+    fin = (lambda k: math.sqrt(m[idx[k]] / n_fin) * RAD2DEG) if n_fin else (lambda k: math.nan)
+    out["rms_q_hp_final_deg"] = fin("sum_sq_q_hp_final")
+    out["rms_delta_e_rate_final_deg"] = fin("sum_sq_delta_e_rate_final")
+    out["max_abs_delta_e_rate_deg"] = out["max_abs_delta_e_rate"] * RAD2DEG
+    out["max_abs_alpha_error_settled_deg"] = out["max_abs_alpha_error_settled"] * RAD2DEG
+    out["max_abs_gamma_error_settled_deg"] = out["max_abs_gamma_error_settled"] * RAD2DEG
+    out["time_at_limit_settled"] = out["time_sat_phi_settled"] + out["time_sat_delta_e_settled"]
+    out["max_abs_eta"] = max(abs(out[f"eta{i}_{b}"]) for i in (1, 2, 3) for b in ("min", "max"))
     out["simulated_time"] = float(m[idx["n_steps"]] * dt)
     if final_diag is not None and final_diag.size:
-        out["final_e_V"] = float(final_diag[cl.D_E_V])
-        out["final_e_h"] = float(final_diag[cl.D_E_H])
-    out["in_envelope"] = bool(status == cl.STATUS_OK)
+        out["final_e_V"] = float(final_diag[lp.D_E_V])
+        out["final_e_h"] = float(final_diag[lp.D_E_H])
+    out["in_envelope"] = bool(status == lp.STATUS_OK)
+    out["completed"] = 1.0 if status == lp.STATUS_OK else 0.0
     out["status"] = STATUS_TEXT[int(status)]
     if wall_time is not None:
         out["wall_time"] = float(wall_time)
@@ -101,13 +118,13 @@ class SimulationResult:
     ----------
     t : ndarray (n,)
         Output times, s.
-    states : ndarray (n, 25)
-        Plant and controller states, columns :data:`COLUMN_NAMES` (theta norms are diagnostics).
-    diagnostics : ndarray (n, N_DIAG)
-        References, errors, virtual controls, inputs, F_hat, gains, theta norms, observer errors,
-        columns :data:`fahv.sim.closed_loop.DIAG_NAMES`.
+    states : ndarray (n, k)
+        Plant, actuator, reference and controller states, columns ``state_columns``.
+    diagnostics : ndarray (n, m)
+        The loop's diagnostics (truth tracking errors, measurements, commands, applied inputs,
+        limits, gust, observer errors) then the controller's, columns ``diag_columns``.
     metrics : dict
-        The measures of SPEC section 5.
+        The run measures (:func:`metrics_from_raw`).
     status : str
         ``completed``, ``left envelope`` or ``non-finite``.
     message : str
@@ -128,6 +145,8 @@ class SimulationResult:
     final_state: np.ndarray
     config: dict
     wall_time: float = math.nan
+    state_columns: tuple = ()
+    diag_columns: tuple = ()
 
     @classmethod
     def from_arrays(cls, *, t, states, diagnostics, metrics_raw, status, steps_done, message,
@@ -136,25 +155,27 @@ class SimulationResult:
         metrics = metrics_from_raw(metrics_raw, run.scenario.dt, final_diag, status, wall_time)
         config = run_config(run)
         if message:
-            last = {n: float(v) for n, v in zip(STATE_NAMES, final_state[: cl.N_PLANT])}
+            last = {n: float(v) for n, v in zip(STATE_NAMES, final_state[: lp.N_PLANT])}
             message = f"{message}; last finite state: " + ", ".join(
                 f"{k} = {v:.6g}" for k, v in last.items())
         return cls(t=t, states=states, diagnostics=diagnostics, metrics=metrics,
                    status=STATUS_TEXT[int(status)], message=message,
-                   final_state=final_state.copy(), config=config, wall_time=wall_time)
+                   final_state=final_state.copy(), config=config, wall_time=wall_time,
+                   state_columns=tuple(run.state_columns), diag_columns=tuple(run.diag_columns))
 
     # -- access ---------------------------------------------------------------------------
     @property
     def columns(self) -> tuple[str, ...]:
-        return COLUMN_NAMES + cl.DIAG_NAMES
+        """Names of every stored signal (states, then diagnostics)."""
+        return self.state_columns + self.diag_columns
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name == "t":
             return self.t
-        if name in COLUMN_NAMES:
-            return self.states[:, COLUMN_NAMES.index(name)]
-        if name in cl.DIAG_NAMES:
-            return self.diagnostics[:, cl.DIAG_NAMES.index(name)]
+        if name in self.state_columns:
+            return self.states[:, self.state_columns.index(name)]
+        if name in self.diag_columns:
+            return self.diagnostics[:, self.diag_columns.index(name)]
         raise KeyError(f"unknown signal {name!r}; available: t, {', '.join(self.columns)}")
 
     @property
@@ -234,6 +255,14 @@ def check_formats(formats: Iterable[str]) -> list[str]:
     return formats
 
 
+def md_escape(text: Any) -> str:
+    """A user-supplied name made safe inside Markdown: one line, no table or code delimiters."""
+    out = " ".join(str(text).split())
+    for ch in "\\`*_|[]<>#":
+        out = out.replace(ch, "\\" + ch)
+    return out
+
+
 def jsonable(obj: Any) -> Any:
     """Plain JSON types (non-finite floats become null) from nested dicts, tuples and numpy."""
     if isinstance(obj, dict):
@@ -254,17 +283,26 @@ def run_config(run) -> dict:
     """The full configuration of a prepared run as plain data."""
     from fahv.vehicle.uncertainty import net_direct_lift
 
-    return {
+    cfg = {
         "vehicle": {"name": run.vehicle.name, "source": run.vehicle.source,
                     "provenance": dict(run.vehicle.provenance), "values": run.vehicle.as_dict()},
         "truth": {"perturbation": {k: (list(v) if isinstance(v, tuple) else v)
                                    for k, v in run.truth.perturbation.items()},
                   "net_direct_lift_CL_de_plus_k_ec_CL_dc": net_direct_lift(run.truth)},
-        "controller": to_mapping(run.controller),
+        "controller": run.controller.describe(),
         "scenario": to_mapping(run.scenario),
+        "profile": to_mapping(run.profile),
+        "requirements": {"name": run.requirements.name, "source": run.requirements.source},
         "envelope": to_mapping(run.envelope),
-        "theta0": [run.z0[cl.Z_THETA + sum(run.theta_sizes[:k]):
-                          cl.Z_THETA + sum(run.theta_sizes[:k + 1])].tolist() for k in range(4)],
+        "noise_key": [int(k) for k in run.key],
         "substitute_data_note": ("canard and flexible-coupling coefficients of the default set are "
-                                 "SUBSTITUTES (SPEC 2.2), not the published values"),
+                                 "SUBSTITUTES (docs/provenance.md), not the published values"),
     }
+    sizes = getattr(run.controller, "theta_sizes", None)
+    if sizes is not None:
+        from fahv.control.fuzzy_backstepping import C_THETA
+
+        o = lp.Z_CTRL + C_THETA
+        cfg["theta0"] = [run.z0[o + sum(sizes[:k]):o + sum(sizes[:k + 1])].tolist()
+                         for k in range(4)]
+    return cfg

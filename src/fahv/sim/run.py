@@ -1,63 +1,116 @@
 """``simulate(vehicle, controller, scenario)``: one closed-loop run, compiled end to end.
 
-The Python layer only assembles arrays (parameters, configuration, initial state) and wraps the
-output of :func:`fahv.sim.closed_loop.integrate` in a :class:`~fahv.sim.results.SimulationResult`.
+The Python layer assembles each block's arrays (truth model, sensors, actuators, gust, references,
+the controller's own), checks the step size, and wraps the output of the compiled loop
+(:mod:`fahv.sim.loop`) in a :class:`~fahv.sim.results.SimulationResult`.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from typing import Any, Mapping
 
 import numpy as np
 
 from fahv.config import ConfigError
-from fahv.control.settings import ControllerSettings, TYPE_REDUCTION_METHODS, load_controller
-from fahv.fuzzy.kernels import (METHOD_EIASC, METHOD_EKM, METHOD_EXACT, METHOD_KM, METHOD_NIE_TAN,
-                                METHOD_WU_MENDEL)
-from fahv.sim import closed_loop as cl
+from fahv.control.base import ControllerBlock
+from fahv.control.fuzzy_backstepping import FuzzyBacksteppingController
+from fahv.control.references import (N_REFERENCE_PARAMETERS, REFERENCE_PARAMETER_NAMES,
+                                     REFERENCE_STATE_NAMES, N_REFERENCES, reference_outputs)
+from fahv.control.settings import ControllerSettings, load_controller
+from fahv.sim import loop as lp
+from fahv.sim.profiles import RealismProfile, load_profile
+from fahv.sim.requirements import Requirements, default_requirements
 from fahv.sim.results import SimulationResult
 from fahv.sim.scenario import Scenario, load_scenario, paper_scenario
+from fahv.sim.stability import check_step_size
+from fahv.vehicle.actuators import ACTUATOR_STATE_NAMES, A_DE, A_PHI
 from fahv.vehicle.envelope import Envelope, envelope_violation
-from fahv.vehicle.parameters import VehicleParameters, default_parameters, load_parameters
+from fahv.vehicle.eom import STATE_NAMES
+from fahv.vehicle.parameters import I_RHO0, VehicleParameters, default_parameters, load_parameters
+from fahv.vehicle.sensors import N_SENSORS, true_signals
 from fahv.vehicle.trim import trim_level
 from fahv.vehicle.uncertainty import apply_perturbation, uncertainty_case
 
-__all__ = ["simulate", "prepare", "PreparedRun", "truth_parameters"]
-
-_METHODS = {"exact": METHOD_EXACT, "km": METHOD_KM, "ekm": METHOD_EKM, "eiasc": METHOD_EIASC,
-            "nie-tan": METHOD_NIE_TAN, "wu-mendel": METHOD_WU_MENDEL}
-assert set(_METHODS) == set(TYPE_REDUCTION_METHODS)
+__all__ = ["simulate", "prepare", "run_prepared", "PreparedRun", "truth_parameters",
+           "resolve_inputs", "as_controller_block"]
 
 
 @dataclasses.dataclass(frozen=True)
 class PreparedRun:
-    """Everything the compiled loop needs for one run (arrays), plus the objects they came from."""
+    """Everything the compiled loop needs for one run (arrays), plus the objects they came from.
+
+    Attributes
+    ----------
+    z0 : ndarray
+        Initial closed-loop state (layout in :mod:`fahv.sim.loop`).
+    p_truth : ndarray
+        Truth-model parameter array (perturbed, density-scaled).
+    blocks : tuple
+        ``(sensor, actuator, gust, reference, loop)`` parameter arrays.
+    key : ndarray of int64 (2,)
+        Noise key ``(seed, run)``.
+    ctrl : tuple
+        ``(pc, data)`` of the controller kernel.
+    env : ndarray
+        Envelope array.
+    loop : CompiledLoop
+        The loop compiled for the controller's kernel.
+    state_sel : ndarray of int
+        Closed-loop state indices stored in the time histories.
+    state_columns, diag_columns : tuple of str
+        Names of the stored states and of the loop + controller diagnostics.
+    """
 
     z0: np.ndarray
     p_truth: np.ndarray
-    p_nom: np.ndarray
-    c: np.ndarray
-    fz: tuple
+    blocks: tuple
+    key: np.ndarray
+    ctrl: tuple
     env: np.ndarray
+    loop: Any
     vehicle: VehicleParameters
     truth: VehicleParameters
-    controller: ControllerSettings
+    controller: ControllerBlock
     scenario: Scenario
+    profile: RealismProfile
     envelope: Envelope
-    theta_sizes: tuple[int, int, int, int]
+    requirements: Requirements
+    state_sel: np.ndarray
+    state_columns: tuple
+    diag_columns: tuple
+
+    @property
+    def all_blocks(self) -> tuple:
+        """``(p_truth, sensor, actuator, gust, reference, loop, key)`` as the loop takes them."""
+        return (self.p_truth, *self.blocks, self.key)
+
+
+def as_controller_block(controller, theta0=None) -> ControllerBlock:
+    """A controller block from a block, settings, a preset name or a settings file."""
+    if isinstance(controller, ControllerBlock):
+        if theta0 is not None:
+            raise ConfigError("theta0 applies only to the fuzzy backstepping controller settings")
+        return controller
+    if controller is None:
+        controller = load_controller("default")
+    elif not isinstance(controller, ControllerSettings):
+        controller = load_controller(controller)
+    return FuzzyBacksteppingController(controller, theta0=theta0)
 
 
 def resolve_inputs(vehicle, controller, scenario):
-    """Defaults and names/paths turned into (VehicleParameters, ControllerSettings, Scenario)."""
+    """Defaults and names/paths turned into (VehicleParameters, ControllerSettings or block,
+    Scenario)."""
     if vehicle is None:
         vehicle = default_parameters()
     elif not isinstance(vehicle, VehicleParameters):
         vehicle = load_parameters(vehicle)
     if controller is None:
         controller = load_controller("default")
-    elif not isinstance(controller, ControllerSettings):
+    elif not isinstance(controller, (ControllerSettings, ControllerBlock)):
         controller = load_controller(controller)
     if scenario is None:
         scenario = paper_scenario()
@@ -76,145 +129,182 @@ def truth_parameters(vehicle: VehicleParameters, scenario: Scenario) -> VehicleP
     return apply_perturbation(vehicle, pert)
 
 
-def premise_arrays(controller: ControllerSettings) -> tuple:
-    """Packed fuzzy premises ``(kinds2, mf2, rules2, kinds3, mf3, rules3)`` for the compiled loop.
-
-    The [V, alpha_hat] grid serves the V, gamma and alpha channels, the [V, alpha_hat, gamma_hat]
-    grid the q channel (SPEC 4.1).
-    """
-    from fahv.fuzzy.system import grid_system
-
-    fz = controller.fuzzy
-    two = grid_system([fz.V_range, fz.alpha_range], n_sets=fz.n_sets, width=fz.width,
-                      sigma_ratio=fz.sigma_ratio)
-    three = grid_system([fz.V_range, fz.alpha_range, fz.gamma_range], n_sets=fz.n_sets,
-                        width=fz.width, sigma_ratio=fz.sigma_ratio)
-    return (*two.packed(), *three.packed())
+def _butterworth_highpass(omega_c: float, dt: float) -> tuple[float, ...]:
+    """(b0, b1, b2, a1, a2) of a second-order Butterworth high-pass, bilinear with prewarping."""
+    K = math.tan(0.5 * omega_c * dt)
+    s2 = math.sqrt(2.0)
+    norm = 1.0 / (1.0 + s2 * K + K * K)
+    return norm, -2.0 * norm, norm, 2.0 * (K * K - 1.0) * norm, (1.0 - s2 * K + K * K) * norm
 
 
-def config_array(controller: ControllerSettings, scenario: Scenario, envelope: Envelope,
-                 k_ec: float) -> np.ndarray:
-    """The configuration array ``c`` of :data:`fahv.sim.closed_loop.CONFIG_NAMES`."""
-    g, r, a, f = controller.gains, controller.robust, controller.adaptation, controller.filters
-    # elevator limits intersected with the canard's through delta_c = k_ec delta_e
-    de_lo, de_hi = envelope.delta_e_min, envelope.delta_e_max
-    if k_ec != 0.0:
-        dc_lo, dc_hi = sorted((envelope.delta_c_min / k_ec, envelope.delta_c_max / k_ec))
-        de_lo, de_hi = max(de_lo, dc_lo), min(de_hi, dc_hi)
-    x0 = scenario.initial_state
+def _loop_parameters(scenario, profile, requirements, block, n_work, max_delay, u0):
+    dt = scenario.dt
+    fc = profile.flight_computer
+    hp = _butterworth_highpass(requirements.oscillation_cutoff, dt)
     values = {
-        "mode_residual": 1.0 if controller.mode == "residual" else 0.0,
-        "quasi_static": 1.0 if controller.quasi_static_bending else 0.0,
-        "passes": float(controller.fixed_point_passes),
-        "method": float(_METHODS[controller.fuzzy.type_reduction]),
-        "k_o": g.k_o, "k_V": g.k_V, "k_h": g.k_h, "k_gamma": g.k_gamma, "k_alpha": g.k_alpha,
-        "k_q": g.k_q, "kappa": g.kappa,
-        "eb_V": r.eb_V, "eb_gamma": r.eb_gamma, "eb_alpha": r.eb_alpha, "eb_q": r.eb_q,
-        "V_bar": r.V_bar,
-        "beta_V": a.beta_V, "beta_gamma": a.beta_gamma, "beta_alpha": a.beta_alpha,
-        "beta_q": a.beta_q,
-        "sigma_V": a.sigma_V, "sigma_gamma": a.sigma_gamma, "sigma_alpha": a.sigma_alpha,
-        "sigma_q": a.sigma_q,
-        "prior_V": a.theta_prior_V, "prior_gamma": a.theta_prior_gamma,
-        "prior_alpha": a.theta_prior_alpha, "prior_q": a.theta_prior_q,
-        "hdot_true": 1.0 if f.hdot_source == "true" else 0.0,
-        "hdot_omega": f.hdot_omega, "hdot_zeta": f.hdot_zeta,
-        "gamma_omega": f.gamma_omega, "gamma_zeta": f.gamma_zeta,
-        "alpha_omega": f.alpha_omega, "alpha_zeta": f.alpha_zeta,
-        "q_omega": f.q_omega, "q_zeta": f.q_zeta,
-        "phi_min": envelope.phi_act_min, "phi_max": envelope.phi_act_max,
-        "de_min": de_lo, "de_max": de_hi,
-        "V_cmd0": x0.V, "V_step": scenario.commands.V_step,
-        "h_cmd0": x0.h, "h_step": scenario.commands.h_step, "t_step": scenario.commands.t_step,
-        "pre_V_omega": scenario.prefilters.V_omega, "pre_V_zeta": scenario.prefilters.V_zeta,
-        "pre_h_omega": scenario.prefilters.h_omega, "pre_h_zeta": scenario.prefilters.h_zeta,
+        "sampled": float(fc.mode == "sampled"), "sample_steps": float(fc.sample_steps(dt)),
+        "computation_delay": float(fc.mode == "sampled" and fc.computation_delay),
         "t_settle": scenario.settle_time,
+        "t_final_window": max(0.0, scenario.duration - requirements.final_window),
+        "hp_b0": hp[0], "hp_b1": hp[1], "hp_b2": hp[2], "hp_a1": hp[3], "hp_a2": hp[4],
+        "i_alpha_hat": float(block.estimates.get("alpha_hat", -1)),
+        "i_gamma_hat": float(block.estimates.get("gamma_hat", -1)),
+        "n_work": float(n_work), "delay_capacity": float(max_delay + 1 if max_delay else 0),
+        "phi0": u0[0], "delta_e0": u0[1],
     }
-    assert set(values) == set(cl.CONFIG_NAMES)
-    return np.array([values[n] for n in cl.CONFIG_NAMES], dtype=float)
+    assert len(values) == lp.N_LOOP_PARAMETERS
+    return np.array([values[n] for n in lp.LOOP_PARAMETER_NAMES])
+
+
+def _reference_parameters(scenario: Scenario) -> np.ndarray:
+    x0 = scenario.initial_state
+    c, f = scenario.commands, scenario.prefilters
+    values = {"V_cmd0": x0.V, "V_step": c.V_step, "h_cmd0": x0.h, "h_step": c.h_step,
+              "t_step": c.t_step, "V_omega": f.V_omega, "V_zeta": f.V_zeta,
+              "h_omega": f.h_omega, "h_zeta": f.h_zeta}
+    assert len(values) == N_REFERENCE_PARAMETERS
+    return np.array([values[n] for n in REFERENCE_PARAMETER_NAMES])
+
+
+def _initial_measurements(x0, ps, key, max_delay) -> np.ndarray:
+    """What the sensors read at t = 0 (noise sample 0): the controller initialises from it."""
+    truth = np.zeros(N_SENSORS)
+    true_signals(x0, truth)
+    buf = np.zeros((N_SENSORS, (max_delay + 1 if max_delay else 0) + 1))
+    lagged = np.zeros(N_SENSORS)
+    lp.push_delay_buffer(truth, truth, ps, buf, 0, lagged)
+    y0 = np.zeros(N_SENSORS)
+    lp.measure(truth, truth, ps, buf, 0, 0, key, lagged, y0)
+    return y0
+
+
+def _initial_state(scenario, initial_offset) -> np.ndarray:
+    x0 = scenario.initial_state.as_array()
+    for k, v in (initial_offset or {}).items():
+        if k not in STATE_NAMES:
+            raise ConfigError(f"unknown initial-state offset {k!r}; allowed: {list(STATE_NAMES)}")
+        x0[STATE_NAMES.index(k)] += float(v)
+    return x0
 
 
 def prepare(vehicle: VehicleParameters | str | None = None,
-            controller: ControllerSettings | str | None = None,
-            scenario: Scenario | str | None = None, *, envelope: Envelope | None = None,
-            truth: VehicleParameters | None = None,
+            controller: ControllerBlock | ControllerSettings | str | None = None,
+            scenario: Scenario | str | None = None, *, profile: RealismProfile | str | None = None,
+            envelope: Envelope | None = None, truth: VehicleParameters | None = None,
             initial_offset: Mapping[str, float] | None = None,
-            theta0: tuple[np.ndarray, ...] | None = None) -> PreparedRun:
+            theta0: tuple[np.ndarray, ...] | None = None,
+            requirements: Requirements | None = None, noise_key: tuple[int, int] | None = None,
+            check_step: bool = True) -> PreparedRun:
     """Assemble the arrays of one run (used by :func:`simulate` and the batch runner).
 
-    ``truth`` overrides the truth model derived from the scenario's uncertainty; ``initial_offset``
-    adds offsets to named plant initial states; ``theta0`` replaces the seeded initial weights.
+    The arguments are those of :func:`simulate`; ``noise_key`` is the ``(seed, run)`` key of the
+    noise (default ``(scenario.seed, 0)``) and ``check_step`` runs the step-size check.
     """
     vehicle, controller, scenario = resolve_inputs(vehicle, controller, scenario)
+    block = as_controller_block(controller, theta0)
+    prof = load_profile(profile if profile is not None else scenario.profile)
+    prof = prof.with_overrides(scenario.profile_overrides)
+    requirements = requirements or default_requirements()
     envelope = envelope or Envelope()
     truth = truth if truth is not None else truth_parameters(vehicle, scenario)
-    p_nom = vehicle.to_array()
     p_truth = truth.to_array()
-    fz = premise_arrays(controller)
-    sizes = (fz[2].shape[0],) * 3 + (fz[5].shape[0],)
-    c = config_array(controller, scenario, envelope, vehicle.k_ec)
-
-    x0 = scenario.initial_state.as_array()
-    if initial_offset:
-        from fahv.vehicle.eom import STATE_NAMES
-        for k, v in initial_offset.items():
-            if k not in STATE_NAMES:
-                raise ConfigError(f"unknown initial-state offset {k!r}; allowed: {list(STATE_NAMES)}")
-            x0[STATE_NAMES.index(k)] += float(v)
-    th = theta0 if theta0 is not None else controller.theta0(scenario.seed, sizes)
-    for k, (arr, n) in enumerate(zip(th, sizes)):
-        if np.shape(arr) != (n,):
-            raise ConfigError(f"theta0[{k}] must have shape ({n},), got {np.shape(arr)}")
-    z0 = np.zeros(cl.Z_THETA + sum(sizes))
-    z0[: cl.N_PLANT] = x0
-    z0[cl.Z_VD] = x0[0]
-    z0[cl.Z_HD] = x0[1]
-    z0[cl.Z_HF] = x0[1]
-    # initial estimates: the nominal model's level trim at the initial V and h (SPEC 4.2)
+    p_truth[I_RHO0] *= prof.atmosphere.density_scale
+    dt = scenario.dt
+    x0 = _initial_state(scenario, initial_offset)
     trim = trim_level(x0[0], x0[1], vehicle)
-    z0[cl.Z_GAMMA_HAT] = 0.0
-    z0[cl.Z_ALPHA_HAT] = trim.alpha
-    z0[cl.Z_THETA:] = np.concatenate([np.asarray(a, dtype=float) for a in th])
-    cl.init_command_filters(z0, p_truth, p_nom, c, fz)
-    return PreparedRun(z0=z0, p_truth=p_truth, p_nom=p_nom, c=c, fz=fz, env=envelope.to_array(),
-                       vehicle=vehicle, truth=truth, controller=controller, scenario=scenario,
-                       envelope=envelope, theta_sizes=sizes)
+    u0 = np.array([trim.phi, trim.delta_e])
+
+    ps = prof.sensors.parameter_array(dt)
+    max_delay = prof.sensors.max_delay_steps(dt)
+    from fahv.control.fuzzy_backstepping import controller_limits
+    pa = prof.actuators.parameter_array((envelope.phi_act_min, envelope.phi_act_max),
+                                        controller_limits(envelope, vehicle.k_ec))
+    pg = prof.gust.parameter_array()
+    pr = _reference_parameters(scenario)
+    key = np.array(noise_key if noise_key is not None else (scenario.seed, 0), dtype=np.int64)
+    if key.shape != (2,) or key.min() < 0:
+        raise ConfigError(f"noise_key must be two non-negative integers, got {noise_key!r}")
+
+    y0 = _initial_measurements(x0, ps, key, max_delay)
+    xr0 = np.array([x0[0], 0.0, x0[1], 0.0])
+    r0 = np.zeros(N_REFERENCES)
+    reference_outputs(0.0, xr0, pr, r0)
+    arrays = block.build(vehicle, scenario, envelope, y0, r0, u0)
+    pl = _loop_parameters(scenario, prof, requirements, block, arrays.n_work, max_delay, u0)
+    if check_step:
+        check_step_size(vehicle, x0, dt, prof, block, pl)
+
+    z0 = np.zeros(lp.Z_CTRL + arrays.x0.size)
+    z0[lp.Z_PLANT:lp.Z_ACT] = x0
+    z0[lp.Z_ACT + A_DE] = u0[1]
+    z0[lp.Z_ACT + A_PHI] = u0[0]
+    true_signals(x0, z0[lp.Z_SENS:lp.Z_GUST])
+    z0[lp.Z_REF:lp.Z_CTRL] = xr0
+    z0[lp.Z_CTRL:] = arrays.x0
+
+    n_stored = block.stored_states if block.stored_states is not None else arrays.x0.size
+    sel = np.concatenate([np.arange(lp.Z_ACT + 3), np.arange(lp.Z_REF, lp.Z_CTRL + n_stored)])
+    state_columns = (tuple(STATE_NAMES) + ACTUATOR_STATE_NAMES + REFERENCE_STATE_NAMES
+                     + tuple(block.state_names[:n_stored]))
+    diag_columns = lp.LOOP_DIAG_NAMES + tuple(block.diag_names)
+    return PreparedRun(z0=z0, p_truth=p_truth, blocks=(ps, pa, pg, pr, pl), key=key,
+                       ctrl=(arrays.params, arrays.data), env=envelope.to_array(),
+                       loop=lp.compile_loop(block.kernel), vehicle=vehicle, truth=truth,
+                       controller=block, scenario=scenario, profile=prof, envelope=envelope,
+                       requirements=requirements, state_sel=sel.astype(np.int64),
+                       state_columns=state_columns, diag_columns=diag_columns)
 
 
 def simulate(vehicle: VehicleParameters | str | None = None,
-             controller: ControllerSettings | str | None = None,
-             scenario: Scenario | str | None = None, *, envelope: Envelope | None = None,
-             truth: VehicleParameters | None = None,
+             controller: ControllerBlock | ControllerSettings | str | None = None,
+             scenario: Scenario | str | None = None, *, profile: RealismProfile | str | None = None,
+             envelope: Envelope | None = None, truth: VehicleParameters | None = None,
              initial_offset: Mapping[str, float] | None = None,
-             theta0: tuple[np.ndarray, ...] | None = None) -> SimulationResult:
-    """Simulate the closed loop: the FAHV flown by the adaptive IT2 fuzzy output-feedback controller.
+             theta0: tuple[np.ndarray, ...] | None = None,
+             requirements: Requirements | None = None) -> SimulationResult:
+    """Simulate the closed loop: the FAHV flown by a controller through sensors and actuators.
 
     Parameters
     ----------
     vehicle : VehicleParameters or path, optional
         Nominal parameter set (default: the shipped set). The controller always uses it.
-    controller : ControllerSettings, preset name or path, optional
-        Default: the ``default`` preset.
+    controller : ControllerBlock, ControllerSettings, preset name or path, optional
+        Default: the ``default`` preset of the adaptive IT2 fuzzy backstepping controller. A
+        :class:`~fahv.control.base.ControllerBlock` plugs in any controller.
     scenario : Scenario, ``"paper"`` or path, optional
-        Default: the paper scenario (SPEC 5).
+        Default: the paper scenario.
+    profile : RealismProfile, ``"ideal"``, ``"realistic"`` or path, optional
+        Sensors, flight computer, actuators and disturbances; default: the scenario's profile
+        (``ideal`` for the paper scenario). The scenario's ``profile_overrides`` apply on top.
     envelope : Envelope, optional
-        Flight envelope and actuator limits (default SPEC 2.4).
+        Flight envelope and actuator limits.
     truth : VehicleParameters, optional
         Truth-model parameters; default: ``vehicle`` perturbed by the scenario's uncertainty.
     initial_offset : mapping, optional
         Offsets added to named plant initial states (e.g. ``{"alpha": 0.001}``).
     theta0 : tuple of 4 arrays, optional
-        Initial adaptive weights (V, gamma, alpha, q); default drawn from the scenario's seed.
+        Initial adaptive weights (V, gamma, alpha, q) of the fuzzy controller; default drawn from
+        the scenario's seed.
+    requirements : Requirements, optional
+        Requirements the run's measures are taken for (final window, oscillation cutoff);
+        default: the shipped paper-study set.
 
     Returns
     -------
     SimulationResult
         Time histories, measures, status and the full configuration. A run that leaves the
         envelope or goes non-finite stops early; the result keeps everything computed up to then
-        and its ``status``/``message`` say which bound, when, and the last finite state.
+        and its ``status``/``message`` say which bound, when, and the last state inside the
+        envelope.
+
+    Raises
+    ------
+    ConfigError
+        On invalid input, and when the integration step is beyond the RK4 stability limit of the
+        fastest mode (the message names the mode and the limit).
     """
-    run = prepare(vehicle, controller, scenario, envelope=envelope, truth=truth,
-                  initial_offset=initial_offset, theta0=theta0)
+    run = prepare(vehicle, controller, scenario, profile=profile, envelope=envelope, truth=truth,
+                  initial_offset=initial_offset, theta0=theta0, requirements=requirements)
     return run_prepared(run)
 
 
@@ -223,22 +313,21 @@ def run_prepared(run: PreparedRun) -> SimulationResult:
     sc = run.scenario
     n_steps, decim = sc.n_steps, sc.decimation
     n_out = n_steps // decim + 2
-    sel = np.arange(cl.Z_THETA, dtype=np.int64)
     out_t = np.full(n_out, np.nan)
-    out_z = np.full((n_out, sel.size), np.nan)
-    out_d = np.full((n_out, cl.N_DIAG), np.nan)
-    metrics = np.zeros(cl.N_METRICS)
+    out_z = np.full((n_out, run.state_sel.size), np.nan)
+    out_d = np.full((n_out, len(run.diag_columns)), np.nan)
+    metrics = np.zeros(lp.N_METRICS)
     z = run.z0.copy()
     t0 = time.perf_counter()
-    status, steps, n_written, code = cl.integrate(z, sc.dt, n_steps, decim, run.p_truth, run.p_nom,
-                                                  run.c, run.fz, run.env, out_t, out_z, out_d,
-                                                  sel, metrics)
+    status, steps, n_written, code = run.loop.integrate(
+        z, sc.dt, n_steps, decim, run.all_blocks, run.ctrl, run.env, out_t, out_z, out_d,
+        run.state_sel, metrics)
     wall = time.perf_counter() - t0
     message = ""
-    if status == cl.STATUS_ENVELOPE:
+    if status == lp.STATUS_ENVELOPE:
         message = (f"left the envelope at t = {steps * sc.dt:.3f} s: "
-                   f"{envelope_violation(z[:cl.N_PLANT], run.envelope)}")
-    elif status == cl.STATUS_NONFINITE:
+                   f"{envelope_violation(z[:lp.N_PLANT], run.envelope)}")
+    elif status == lp.STATUS_NONFINITE:
         message = f"non-finite value at t = {steps * sc.dt:.3f} s (last finite state kept)"
     return SimulationResult.from_arrays(
         t=out_t[:n_written], states=out_z[:n_written], diagnostics=out_d[:n_written],

@@ -86,7 +86,14 @@ class Scenario(TomlConfig):
     perturbation : dict
         Explicit coefficient errors (name -> d), applied on top of the named case.
     seed : int
-        Seeds theta(0) and, for ``random30``, the coefficient draw.
+        Seeds theta(0), the noise of the realism profile and, for ``random30``, the coefficient
+        draw.
+    profile : str
+        Realism profile: ``ideal`` (the paper's loop), ``realistic`` or a TOML file
+        (:mod:`fahv.sim.profiles`).
+    profile_overrides : dict
+        Entries of the profile replaced for this scenario, in the profile's layout
+        (e.g. ``{"sensors": {"h": {"sigma": 0.5}}}``).
     initial_state, commands, prefilters
         See the section classes.
     """
@@ -100,6 +107,8 @@ class Scenario(TomlConfig):
     uncertainty: str = "nominal"
     seed: int = 0
     perturbation: dict = field(default_factory=dict)
+    profile: str = "ideal"
+    profile_overrides: dict = field(default_factory=dict)
     initial_state: InitialState = field(default_factory=InitialState)
     commands: Commands = field(default_factory=Commands)
     prefilters: Prefilters = field(default_factory=Prefilters)

@@ -16,7 +16,8 @@ from numba import njit
 from fahv.vehicle.forces import forces_and_moments
 from fahv.vehicle.parameters import I_G, I_IYY, I_K_EC, I_M, I_OMEGA, I_ZETA
 
-__all__ = ["STATE_NAMES", "INPUT_NAMES", "N_STATES", "plant_rhs", "plant_derivatives"]
+__all__ = ["STATE_NAMES", "INPUT_NAMES", "N_STATES", "plant_rhs", "plant_rhs_gust",
+           "plant_derivatives"]
 
 STATE_NAMES = ("V", "h", "gamma", "alpha", "q", "eta1", "eta1dot", "eta2", "eta2dot", "eta3",
                "eta3dot")
@@ -39,12 +40,37 @@ def plant_rhs(x, phi, delta_e, p, dx):
     dx : ndarray (11,)
         Output.
     """
+    plant_rhs_gust(x, phi, delta_e, 0.0, p, dx)
+
+
+@njit(cache=True)
+def plant_rhs_gust(x, phi, delta_e, alpha_w, p, dx):
+    """Equations (1)-(6) with a vertical gust entering as an angle-of-attack disturbance.
+
+    The aerodynamic and propulsive coefficients (7)-(11) are evaluated at the air-relative angle
+    of attack ``alpha + alpha_w`` (``alpha_w = w_g / V`` for an upward gust velocity w_g); the
+    kinematics and the thrust direction keep the body angle ``alpha``. The small rotation of the
+    force vector by alpha_w is neglected (alpha_w is below 0.5 deg for the gusts studied).
+
+    Parameters
+    ----------
+    x : ndarray (11,)
+        Plant state, see :data:`STATE_NAMES`.
+    phi, delta_e : float
+        Fuel equivalence ratio and elevator deflection (rad).
+    alpha_w : float
+        Gust angle of attack, rad (0 for still air).
+    p : ndarray
+        Flat parameter array, possibly perturbed.
+    dx : ndarray (11,)
+        Output.
+    """
     V = x[0]
     gamma = x[2]
     alpha = x[3]
     q = x[4]
     delta_c = p[I_K_EC] * delta_e
-    T, D, L, M, N1, N2, N3 = forces_and_moments(V, x[1], alpha, phi, delta_e, delta_c,
+    T, D, L, M, N1, N2, N3 = forces_and_moments(V, x[1], alpha + alpha_w, phi, delta_e, delta_c,
                                                 x[5], x[7], x[9], p)
     m = p[I_M]
     g = p[I_G]
