@@ -94,6 +94,12 @@ def as_controller_block(controller, theta0=None) -> ControllerBlock:
         if theta0 is not None:
             raise ConfigError("theta0 applies only to the fuzzy backstepping controller settings")
         return controller
+    if isinstance(controller, str):
+        from fahv.control.presets import block_preset
+
+        block = block_preset(controller)
+        if block is not None:
+            return as_controller_block(block, theta0)
     if controller is None:
         controller = load_controller("default")
     elif not isinstance(controller, ControllerSettings):
@@ -111,7 +117,9 @@ def resolve_inputs(vehicle, controller, scenario):
     if controller is None:
         controller = load_controller("default")
     elif not isinstance(controller, (ControllerSettings, ControllerBlock)):
-        controller = load_controller(controller)
+        from fahv.control.presets import block_preset
+
+        controller = block_preset(str(controller)) or load_controller(controller)
     if scenario is None:
         scenario = paper_scenario()
     elif not isinstance(scenario, Scenario):
