@@ -21,7 +21,8 @@ from fahv.control.backstepping import (alpha_virtual, elevator_law, gamma_virtua
                                        velocity_law)
 from fahv.control.base import ControllerArrays, ControllerBlock
 from fahv.control.filters import second_order_filter
-from fahv.control.model import control_gains_at, control_oriented_model_at, dynamic_pressure_area
+from fahv.control.model import (control_gains_at, dynamic_pressure_area, model_coefficients,
+                                model_from_coefficients)
 from fahv.control.observer import observer_derivatives
 from fahv.control.references import R_HD, R_HDOT_D, R_VD, R_VDOT_D
 from fahv.fuzzy.kernels import (METHOD_EIASC, METHOD_EKM, METHOD_EXACT, METHOD_KM,
@@ -140,14 +141,14 @@ def _control_laws(qS, V, h, q, hdot, xc, r, pc, p_nom, y_V, y_gamma, y_alpha, y_
     F_hat_q = y_q
     alpha_d = 0.0
     q_d = 0.0
-    e0 = 0.0
-    e1 = 0.0
-    e2 = 0.0
     n_pass = int(pc[P_PASSES]) if residual else 1
+    # coefficient sums at the current delta_e: a pass changes delta_e once and phi once, and
+    # f_gamma, f_V and eta_qs do not depend on phi, so each delta_e is evaluated once
+    terms = (model_coefficients(qS, alpha_hat, delta_e_sat, qsb, p_nom) if residual
+             else (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
     for _ in range(n_pass):
         if residual:
-            f_V, f_gamma, f_q, e0, e1, e2 = control_oriented_model_at(
-                qS, V, alpha_hat, gamma_hat, phi_sat, delta_e_sat, qsb, p_nom)
+            f_V, f_gamma, f_q = model_from_coefficients(qS, V, gamma_hat, phi_sat, terms, p_nom)
             F_hat_gamma = f_gamma + y_gamma
             F_hat_alpha = -f_gamma + y_alpha
             F_hat_q = f_q + y_q
@@ -160,12 +161,13 @@ def _control_laws(qS, V, h, q, hdot, xc, r, pc, p_nom, y_V, y_gamma, y_alpha, y_
                                    pc[P_EB_Q], pc[P_KAPPA])                                 # (40)
         delta_e_sat = clip(delta_e_cmd, pc[P_DE_MIN], pc[P_DE_MAX])
         if residual:
-            f_V, f_gamma, f_q, e0, e1, e2 = control_oriented_model_at(
-                qS, V, alpha_hat, gamma_hat, phi_sat, delta_e_sat, qsb, p_nom)
+            terms = model_coefficients(qS, alpha_hat, delta_e_sat, qsb, p_nom)
+            f_V, f_gamma, f_q = model_from_coefficients(qS, V, gamma_hat, phi_sat, terms, p_nom)
             F_hat_V = f_V + y_V
         phi_cmd = velocity_law(e_V, r[R_VDOT_D], F_hat_V, g_V, pc[P_K_V], pc[P_EB_V],
                                pc[P_KAPPA])                                                 # (42)
         phi_sat = clip(phi_cmd, phi_min, phi_max)
+    e0, e1, e2 = terms[5], terms[6], terms[7]
     return (gamma_d, alpha_d, q_d, phi_cmd, delta_e_cmd, F_hat_V, F_hat_gamma, F_hat_alpha,
             F_hat_q, e0, e1, e2)
 

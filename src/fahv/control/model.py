@@ -18,7 +18,8 @@ from fahv.vehicle.parameters import (
 )
 
 __all__ = ["quasi_static_eta", "control_oriented_model", "control_gains", "control_oriented_model_at",
-           "control_gains_at", "dynamic_pressure_area"]
+           "control_gains_at", "dynamic_pressure_area", "model_coefficients",
+           "model_from_coefficients"]
 
 
 @njit(cache=True)
@@ -99,7 +100,18 @@ def control_oriented_model(V, h, alpha_hat, gamma_hat, phi, delta_e, quasi_stati
 @njit(cache=True)
 def control_oriented_model_at(qS, V, alpha_hat, gamma_hat, phi, delta_e, quasi_static, p):
     """:func:`control_oriented_model` for a given qbar S (computed once per controller update)."""
-    m = p[I_M]
+    terms = model_coefficients(qS, alpha_hat, delta_e, quasi_static, p)
+    f_V, f_gamma, f_q = model_from_coefficients(qS, V, gamma_hat, phi, terms, p)
+    return f_V, f_gamma, f_q, terms[5], terms[6], terms[7]
+
+
+@njit(cache=True)
+def model_coefficients(qS, alpha_hat, delta_e, quasi_static, p):
+    """The coefficient sums of (12)-(16) that do not depend on phi: (CT_phi, CT (+ eta terms),
+    CD, CL (without CL_a alpha), CM (without the control terms), eta1_qs, eta2_qs, eta3_qs).
+
+    The joint solution of (40) and (42) reuses them between passes that change only phi.
+    """
     delta_c = p[I_K_EC] * delta_e
     a = alpha_hat
     ct_phi, ct = thrust_coefficients(a, p)
@@ -117,8 +129,16 @@ def control_oriented_model_at(qS, V, alpha_hat, gamma_hat, phi, delta_e, quasi_s
         cd += p[I_CD_ETA] * e0 + p[I_CD_ETA + 1] * e1 + p[I_CD_ETA + 2] * e2
         cl += p[I_CL_ETA] * e0 + p[I_CL_ETA + 1] * e1 + p[I_CL_ETA + 2] * e2
         cm += p[I_CM_ETA] * e0 + p[I_CM_ETA + 1] * e1 + p[I_CM_ETA + 2] * e2
+    return ct_phi, ct_total, cd, cl, cm, e0, e1, e2
+
+
+@njit(cache=True)
+def model_from_coefficients(qS, V, gamma_hat, phi, terms, p):
+    """(f_V, f_gamma, f_q) of (12), (14), (16) from :func:`model_coefficients`."""
+    ct_phi, ct_total, cd, cl, cm = terms[0], terms[1], terms[2], terms[3], terms[4]
+    m = p[I_M]
     g = p[I_G]
     f_V = qS / m * (ct_total - cd) - g * gamma_hat                                   # (12)
     f_gamma = qS / (m * V) * cl - g / V                                              # (14)
     f_q = qS / p[I_IYY] * (p[I_ZT] * (ct_phi * phi + ct_total) + p[I_CBAR] * cm)     # (16)
-    return f_V, f_gamma, f_q, e0, e1, e2
+    return f_V, f_gamma, f_q

@@ -70,11 +70,11 @@ N_LOOP_DIAG = 17
 LOOP_PARAMETER_NAMES = ("sampled", "sample_steps", "computation_delay", "t_settle",
                         "t_final_window", "hp_b0", "hp_b1", "hp_b2", "hp_a1", "hp_a2",
                         "i_alpha_hat", "i_gamma_hat", "n_work", "delay_capacity", "phi0",
-                        "delta_e0")
+                        "delta_e0", "ideal_sensors", "static_hardware")
 (LP_SAMPLED, LP_SAMPLE_STEPS, LP_COMPUTATION_DELAY, LP_T_SETTLE, LP_T_FINAL_WINDOW,
  LP_HP_B0, LP_HP_B1, LP_HP_B2, LP_HP_A1, LP_HP_A2, LP_I_ALPHA_HAT, LP_I_GAMMA_HAT, LP_N_WORK,
- LP_DELAY_CAPACITY, LP_PHI0, LP_DELTA_E0) = range(16)
-N_LOOP_PARAMETERS = 16
+ LP_DELAY_CAPACITY, LP_PHI0, LP_DELTA_E0, LP_IDEAL_SENSORS, LP_STATIC_HARDWARE) = range(18)
+N_LOOP_PARAMETERS = 18
 
 # Run measures accumulated in the compiled loop at the start of every step.
 METRIC_NAMES = (
@@ -280,22 +280,32 @@ def closed_loop_rhs(t, z, step, blocks, ctrl, scratch, dz, diag, cdiag):
     x = z[Z_PLANT:Z_ACT]
     reference_outputs(t, z[Z_REF:Z_CTRL], pr, r)
     reference_derivatives(t, z[Z_REF:Z_CTRL], pr, dz[Z_REF:Z_CTRL])
-    true_signals(x, truth)
-    sensor_lag_derivatives(truth, z[Z_SENS:Z_GUST], ps, dz[Z_SENS:Z_GUST])
-    if pl[LP_SAMPLED] > 0.5:
+    # ideal sensors and static hardware skip their blocks (their derivatives stay zero)
+    ideal_sensors = pl[LP_IDEAL_SENSORS] > 0.5
+    sampled = pl[LP_SAMPLED] > 0.5
+    if ideal_sensors and not sampled:
+        true_signals(x, y)
+    else:
+        true_signals(x, truth)
+        if not ideal_sensors:
+            sensor_lag_derivatives(truth, z[Z_SENS:Z_GUST], ps, dz[Z_SENS:Z_GUST])
+    if sampled:
         phi_cmd = u_hold[0]
         delta_e_cmd = u_hold[1]
         for i in range(Z_CTRL, z.shape[0]):
             dz[i] = 0.0
     else:
-        measure(truth, z[Z_SENS:Z_GUST], ps, buf, step, step, key, lagged, y)
+        if not ideal_sensors:
+            measure(truth, z[Z_SENS:Z_GUST], ps, buf, step, step, key, lagged, y)
         controller_step(t, z[Z_CTRL:], y, r, pc, data, work, u, dz[Z_CTRL:], cdiag)
         phi_cmd = u[0]
         delta_e_cmd = u[1]
     phi, delta_e = actuator_positions(z[Z_ACT:Z_SENS], phi_cmd, delta_e_cmd, pa)
-    actuator_derivatives(z[Z_ACT:Z_SENS], phi_cmd, delta_e_cmd, pa, dz[Z_ACT:Z_SENS])
-    w = gust_velocity(t, z[Z_GUST:Z_REF], pg)
-    gust_derivatives(x[0], z[Z_GUST:Z_REF], pg, xi[0], dz[Z_GUST:Z_REF])
+    w = 0.0
+    if pl[LP_STATIC_HARDWARE] < 0.5:
+        actuator_derivatives(z[Z_ACT:Z_SENS], phi_cmd, delta_e_cmd, pa, dz[Z_ACT:Z_SENS])
+        w = gust_velocity(t, z[Z_GUST:Z_REF], pg)
+        gust_derivatives(x[0], z[Z_GUST:Z_REF], pg, xi[0], dz[Z_GUST:Z_REF])
     plant_rhs_gust(x, phi, delta_e, w / x[0], p_truth, dz[Z_PLANT:Z_ACT])
     if diag.shape[0] > 0:
         write_loop_diag(z, r, y, phi_cmd, delta_e_cmd, phi, delta_e, w, p_truth, pa, pl, diag)
@@ -370,10 +380,10 @@ def integrate(z, dt, n_steps, decim, blocks, ctrl, env, out_t, out_z, out_d, sel
     p_truth, ps, pa, pg, pr, pl, key = blocks
     n = z.shape[0]
     n_ctrl = n - Z_CTRL
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    k4 = np.empty(n)
+    k1 = np.zeros(n)   # zeros: the skipped blocks of ideal hardware never write theirs
+    k2 = np.zeros(n)
+    k3 = np.zeros(n)
+    k4 = np.zeros(n)
     zt = np.empty(n)
     kc = (np.empty(n_ctrl), np.empty(n_ctrl), np.empty(n_ctrl), np.empty(n_ctrl))
     xs = np.empty(n_ctrl)

@@ -21,7 +21,7 @@ from fahv.control.references import (N_REFERENCE_PARAMETERS, REFERENCE_PARAMETER
                                      REFERENCE_STATE_NAMES, N_REFERENCES, reference_outputs)
 from fahv.control.settings import ControllerSettings, load_controller
 from fahv.sim import loop as lp
-from fahv.sim.profiles import RealismProfile, load_profile
+from fahv.sim.profiles import RealismProfile, Sensors, load_profile
 from fahv.sim.requirements import Requirements, default_requirements
 from fahv.sim.results import SimulationResult
 from fahv.sim.scenario import Scenario, load_scenario, paper_scenario
@@ -159,6 +159,10 @@ def _loop_parameters(scenario, profile, requirements, block, n_work, max_delay, 
         "i_gamma_hat": float(block.estimates.get("gamma_hat", -1)),
         "n_work": float(n_work), "delay_capacity": float(max_delay + 1 if max_delay else 0),
         "phi0": u0[0], "delta_e0": u0[1],
+        "ideal_sensors": float(profile.sensors == Sensors()),
+        "static_hardware": float(profile.actuators.elevator.model == "ideal"
+                                 and profile.actuators.fuel.model == "ideal"
+                                 and profile.gust.kind == "none"),
     }
     assert len(values) == lp.N_LOOP_PARAMETERS
     return np.array([values[n] for n in lp.LOOP_PARAMETER_NAMES])
