@@ -418,7 +418,8 @@ def integrate(z, dt, n_steps, decim, blocks, ctrl, env, out_t, out_z, out_d, sel
             xi[0] = counter_normal(key[0], key[1], GUST_NOISE_CHANNEL, step) / sq_dt
         closed_loop_rhs(t, z, step, blocks, ctrl, scratch, k1, dg, cdiag)
         code = envelope_check(z[0:N_PLANT], env)
-        finite = all_finite(k1) and all_finite(diag)
+        # the observer errors are NaN for a controller without estimates: not a failure
+        finite = all_finite(k1) and all_finite(dg[:D_ALPHA_ERROR]) and all_finite(cdiag)
         if step % decim == 0 or step == n_steps or code != 0 or not finite:
             if n_out < out_t.shape[0]:
                 out_t[n_out] = t

@@ -153,6 +153,10 @@ class SimulationResult:
                     final_state, wall_time, run) -> "SimulationResult":
         final_diag = diagnostics[-1] if len(diagnostics) else None
         metrics = metrics_from_raw(metrics_raw, run.scenario.dt, final_diag, status, wall_time)
+        for name, key in (("alpha_hat", "alpha"), ("gamma_hat", "gamma")):
+            if name not in run.controller.estimates:   # no estimate: no estimation error
+                for m in [k for k in metrics if k.startswith(f"max_abs_{key}_error")]:
+                    metrics[m] = math.nan
         config = run_config(run)
         if message:
             last = {n: float(v) for n, v in zip(STATE_NAMES, final_state[: lp.N_PLANT])}
