@@ -20,7 +20,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _machine import print_machine  # noqa: E402
 
-from fahv.sim import closed_loop as cl  # noqa: E402
+from fahv.sim import loop as lp  # noqa: E402
 from fahv.sim.run import prepare, run_prepared  # noqa: E402
 from fahv.sim.scenario import paper_scenario  # noqa: E402
 
@@ -59,14 +59,17 @@ def main() -> None:
 
     # the same right-hand side, called from Python
     z0 = run.z0.copy()
-    work = np.zeros(z0.size)
+    pl = run.blocks[4]
+    u0 = np.array([pl[lp.LP_PHI0], pl[lp.LP_DELTA_E0]])
+    scratch = (np.zeros(int(pl[lp.LP_N_WORK])), np.zeros(4), np.zeros(6), u0.copy(), u0.copy(),
+               u0.copy(), np.zeros((4, 1)), np.zeros(4), np.zeros(4), np.zeros(1))
     nodiag = np.zeros(0)
     ncalls = [0]
 
     def f(t, z):
         ncalls[0] += 1
-        dz = np.empty_like(z)
-        cl.closed_loop_rhs(t, z, run.p_truth, run.p_nom, run.c, run.fz, work, dz, nodiag)
+        dz = np.zeros_like(z)
+        run.loop.rhs(t, z, 0, run.all_blocks, run.ctrl, scratch, dz, nodiag, nodiag)
         return dz
 
     from scipy.integrate import solve_ivp

@@ -43,7 +43,7 @@ def main() -> None:
           f"{args.runs * 300.0 / wall:.0f} x real time in aggregate); peak RSS {peak:.0f} MiB")
     print(f"success rate {100 * s['success_rate']:.1f} %, completed {100 * s['completed_rate']:.1f} %, "
           f"net direct lift > 0 in {100 * s['net_direct_lift_positive_rate']:.1f} % of draws; "
-          f"bounds missed: {s['failed_bounds']}")
+          f"requirements missed: {s['failed_requirements']}")
     print(f"results in {out}")
 
 

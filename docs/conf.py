@@ -68,10 +68,15 @@ html_static_path: list[str] = []
 #: config) has an empty list.
 API_MODULES: dict[str, list[str]] = {
     "fahv.vehicle": ["parameters", "forces", "eom", "trim", "linearise", "uncertainty",
-                     "envelope", "iosys", "report"],
+                     "envelope", "iosys", "report", "sensors", "actuators", "disturbances"],
     "fahv.fuzzy": ["sets", "system", "kernels"],
-    "fahv.control": ["settings", "model", "observer", "backstepping", "adaptive", "filters"],
-    "fahv.sim": ["scenario", "run", "results", "closed_loop", "bounds", "montecarlo"],
+    "fahv.control": ["base", "fuzzy_backstepping", "references", "presets", "settings", "model",
+                     "observer", "backstepping", "adaptive", "filters"],
+    "fahv.sim": ["scenario", "profiles", "requirements", "run", "loop", "stability",
+                 "results", "montecarlo"],
+    "fahv.noise": [],
+    "fahv.reproduce": [],
+    "fahv.realism": [],
     "fahv.plots": [],
     "fahv.config": [],
 }

@@ -10,7 +10,7 @@ import pytest
 from numba import njit
 from scipy import stats
 
-from fahv.sim.noise import counter_normal, normal_samples
+from fahv.noise import counter_normal, normal_samples
 from fahv.vehicle import actuators as act
 from fahv.vehicle import disturbances as dist
 from fahv.vehicle import sensors as sen

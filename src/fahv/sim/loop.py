@@ -46,7 +46,7 @@ from fahv.vehicle.eom import plant_rhs_gust
 from fahv.vehicle.parameters import I_K_EC
 from fahv.vehicle.sensors import (N_SENSORS, SP_DELAY_STEPS, finish_measurement, lagged_signals,
                                   sensor_lag_derivatives, true_signals)
-from fahv.sim.noise import counter_normal
+from fahv.noise import counter_normal
 
 __all__ = ["compile_loop", "integrate_many", "LOOP_DIAG_NAMES", "LOOP_PARAMETER_NAMES", "METRIC_NAMES",
            "Z_PLANT", "Z_ACT", "Z_SENS", "Z_GUST", "Z_REF", "Z_CTRL", "STATUS_OK",

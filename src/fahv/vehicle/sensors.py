@@ -6,7 +6,7 @@ deviation ``sigma`` per sample, and quantisation to a multiple of ``quantum``. A
 ideal sensor: the measurement is the true signal, exactly.
 
 The lag is a continuous state of the closed loop; the delay is a buffer of the lagged signal at the
-integration steps; the noise is :func:`fahv.sim.noise.counter_normal` keyed by
+integration steps; the noise is :func:`fahv.noise.counter_normal` keyed by
 (seed, run, channel, sample), one sample per flight-computer sample (per integration step for a
 continuous flight computer).
 """
@@ -17,7 +17,7 @@ import math
 
 from numba import njit
 
-from fahv.sim.noise import counter_normal
+from fahv.noise import counter_normal
 
 __all__ = ["SENSOR_NAMES", "N_SENSORS", "SENSOR_PARAMETER_NAMES", "true_signals",
            "sensor_lag_derivatives", "lagged_signals", "finish_measurement"]
