@@ -112,8 +112,8 @@ def realism_study(out_dir: str | Path = "results/realism", *,
     return {"records": records, "files": files}
 
 
-_COLUMNS = (("max |e_h| >10 s (ft)", "max_abs_e_h_settled"),
-            ("max |e_V| >10 s (ft/s)", "max_abs_e_V_settled"),
+_COLUMNS = (("max abs e_h >10 s (ft)", "max_abs_e_h_settled"),
+            ("max abs e_V >10 s (ft/s)", "max_abs_e_V_settled"),
             ("alpha err >10 s (deg)", "max_abs_alpha_error_settled_deg"),
             ("q osc. RMS (deg/s)", "rms_q_hp_final_deg"),
             ("max elevator rate (deg/s)", "max_abs_delta_e_rate_deg"))
