@@ -60,7 +60,7 @@ def test_computation_delay_holds_commands_one_sample_longer():
     """100 Hz on a 5 ms step: each command is held for two steps (zero-order hold); with the
     computation delay the first sample applies the trim input and the second the command
     computed at t = 0."""
-    sc = paper_scenario(duration=0.1, output_dt=0.005)
+    sc = paper_scenario(duration=0.1, output_dt=0.005, settle_time=0.05)
     prof = _sampled(100.0)
     late = prof.with_overrides({"flight_computer": {"computation_delay": True}})
     a = simulate(controller="default", scenario=sc, profile=prof)
@@ -90,16 +90,17 @@ def test_altitude_noise_has_the_configured_statistics():
 
 def test_sampled_noise_is_one_draw_per_sample():
     prof = _sampled(100.0).with_overrides({"sensors": {"V": {"sigma": 0.05}}})
-    r = simulate(controller="default", scenario=paper_scenario(duration=1.0, output_dt=0.005),
-                 profile=prof)
+    sc = paper_scenario(duration=1.0, output_dt=0.005, settle_time=0.5)
+    r = simulate(controller="default", scenario=sc, profile=prof)
     y = r["y_V"]
     assert np.all(y[0::2][:100] == y[1::2][:100])       # held over the two steps of a sample
     assert len(np.unique(y[0::2])) == len(y[0::2])
 
 
 def test_realistic_runs_are_deterministic_across_batches_and_threads(monkeypatch):
-    kw = dict(uncertainty="random30", seed=5, scenario=paper_scenario(duration=3.0),
-              profile="realistic", progress=False)
+    kw = dict(uncertainty="random30", seed=5,
+              scenario=paper_scenario(duration=3.0, settle_time=1.0), profile="realistic",
+              progress=False)
     one = run_monte_carlo(4, batch_size=1, **kw)
     four = run_monte_carlo(4, batch_size=4, **kw)
     import fahv.sim.loop as lp
@@ -119,7 +120,7 @@ def test_realistic_runs_are_deterministic_across_batches_and_threads(monkeypatch
 
 
 def test_single_runs_are_bit_identical():
-    sc = paper_scenario(duration=5.0, uncertainty="random30", seed=9)
+    sc = paper_scenario(duration=5.0, settle_time=1.0, uncertainty="random30", seed=9)
     a = simulate(controller="default", scenario=sc, profile="realistic")
     b = simulate(controller="default", scenario=sc, profile="realistic")
     assert np.array_equal(a.states, b.states, equal_nan=True)
@@ -128,28 +129,29 @@ def test_single_runs_are_bit_identical():
 
 def test_unstable_step_size_is_refused_before_the_run():
     with pytest.raises(ConfigError, match=r"RK4 stability limit .* plant mode .*109"):
-        simulate(scenario=paper_scenario(dt=0.03, output_dt=0.03, duration=1.0))
+        simulate(scenario=paper_scenario(dt=0.03, output_dt=0.03, duration=1.0, settle_time=0.5))
 
 
 def test_unstable_sample_period_of_the_controller_filters_is_refused():
     with pytest.raises(ConfigError, match=r"sample period .* controller filter"):
-        simulate(scenario=paper_scenario(duration=1.0), profile=_sampled(20.0))
+        simulate(scenario=paper_scenario(duration=1.0, settle_time=0.5), profile=_sampled(20.0))
 
 
 def test_sample_period_must_land_on_steps():
     with pytest.raises(ConfigError, match="whole multiple"):
-        simulate(scenario=paper_scenario(duration=1.0), profile=_sampled(300.0))
+        simulate(scenario=paper_scenario(duration=1.0, settle_time=0.5), profile=_sampled(300.0))
 
 
 def test_scenario_names_its_profile_and_overrides(tmp_path):
-    sc = paper_scenario(duration=1.0, profile="realistic",
+    sc = paper_scenario(duration=1.0, settle_time=0.5, profile="realistic",
                         profile_overrides={"sensors": {"h": {"sigma": 0.25}}})
     r = simulate(controller="nominal-backstepping", scenario=sc)
     assert r.config["profile"]["name"] == "realistic"
     assert r.config["profile"]["sensors"]["h"]["sigma"] == 0.25
     assert r.config["profile"]["flight_computer"]["mode"] == "sampled"
     with pytest.raises(ConfigError, match="profile_overrides.sensors.x"):
-        simulate(scenario=paper_scenario(duration=1.0, profile_overrides={"sensors": {"x": {}}}))
+        simulate(scenario=paper_scenario(duration=1.0, settle_time=0.5,
+                                         profile_overrides={"sensors": {"x": {}}}))
     p = tmp_path / "sc.toml"
     p.write_text(sc.to_toml())
     from fahv.sim.scenario import load_scenario

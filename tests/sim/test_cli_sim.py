@@ -10,7 +10,7 @@ runner = CliRunner()
 
 
 def test_simulate_prints_measures_and_saves(tmp_path):
-    res = runner.invoke(app, ["simulate", "--duration", "5", "--uncertainty", "plus30",
+    res = runner.invoke(app, ["simulate", "--duration", "12", "--uncertainty", "plus30",
                               "--out", str(tmp_path), "--format", "csv", "--format", "mat"])
     assert res.exit_code == 0, res.output
     assert "max_abs_e_h" in res.output and "completed" in res.output
@@ -20,7 +20,7 @@ def test_simulate_prints_measures_and_saves(tmp_path):
 
 
 def test_simulate_stopped_run_exits_1_with_diagnostic():
-    res = runner.invoke(app, ["simulate", "--controller", "paper", "--duration", "10"])
+    res = runner.invoke(app, ["simulate", "--controller", "paper", "--duration", "12"])
     assert res.exit_code == 1
     assert "run stopped: left the envelope at t =" in res.output
 
@@ -51,7 +51,7 @@ def test_reproduce_short(tmp_path):
 
 def test_montecarlo_short(tmp_path):
     args = ["montecarlo", "--runs", "3", "--seed", "2", "--out", str(tmp_path), "--duration",
-            "8", "--batch-size", "2", "--offset", "V=10"]
+            "12", "--batch-size", "2", "--offset", "V=10"]
     res = runner.invoke(app, args)
     assert res.exit_code == 0, res.output
     assert "success rate" in res.output

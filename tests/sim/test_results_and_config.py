@@ -118,7 +118,7 @@ def test_scenario_validation_messages(tmp_path, text, message):
 
 @pytest.mark.parametrize("text, message", [
     ("mode = 'half'", r"key 'mode' = 'half'; allowed: \['full', 'residual'\]"),
-    ("[gains]\nk_q = -1.0", r"key 'gains.k_q' = -1.0 is outside the allowed range \(0, inf\]"),
+    ("[gains]\nk_q = -1.0", r"key 'gains.k_q' = -1.0 is outside the allowed range \(0, 10000\]"),
     ("[gains]\nk_z = 1.0", r"unknown key 'gains.k_z'; allowed"),
     ("[fuzzy]\ntype_reduction = 'fast'", r"'fuzzy.type_reduction' = 'fast'; allowed: \['exact'"),
     ("[fuzzy]\nV_range = [9000.0, 8000.0]", r"'fuzzy.V_range' = \[9000.0, 8000.0\] must have lower"),
@@ -139,7 +139,7 @@ def test_unknown_preset_message():
 
 
 def test_random30_reports_net_direct_lift():
-    r = simulate(scenario=paper_scenario(uncertainty="random30", seed=11, duration=1.0))
+    r = simulate(scenario=paper_scenario(uncertainty="random30", seed=11, duration=1.0, settle_time=0.5))
     truth = r.config["truth"]
     assert set(truth["perturbation"]) >= {"CL_de", "CL_dc", "CM_a"}
     d = truth["perturbation"]
@@ -149,7 +149,7 @@ def test_random30_reports_net_direct_lift():
 
 def test_explicit_perturbation_in_a_scenario_file(tmp_path):
     p = tmp_path / "sc.toml"
-    p.write_text("duration = 1.0\n[perturbation]\nCL_a = 0.2\nCM_eta = [0.1, 0.0, -0.1]\n")
+    p.write_text("duration = 1.0\nsettle_time = 0.5\n[perturbation]\nCL_a = 0.2\nCM_eta = [0.1, 0.0, -0.1]\n")
     sc = Scenario.from_toml(p)
     r = simulate(scenario=sc)
     assert r.config["truth"]["perturbation"] == {"CL_a": 0.2, "CM_eta": [0.1, 0.0, -0.1]}

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fahv.config import ConfigError, TomlConfig, check_range
+from fahv.config import ConfigError, TomlConfig, check_choice, check_fields, check_int, check_range
 
 __all__ = [
     "Gains", "RobustTerms", "Adaptation", "FuzzyPremises", "Filters", "ControllerSettings",
@@ -29,6 +29,8 @@ PRESETS = ("default", "full-scaled", "paper", "nominal-backstepping")
 #: The presets that implement the paper; ``nominal-backstepping`` is our baseline (adaptation off).
 PAPER_PRESETS = PRESETS[:3]
 CHANNELS = ("V", "gamma", "alpha", "q")
+#: Largest feedback gain and robust bound accepted (the paper's largest gain is k_q = 40 1/s).
+GAIN_MAX = 1e4
 
 
 @dataclass(frozen=True)
@@ -44,8 +46,9 @@ class Gains:
     kappa: float = 1.0      # units of eb_k e_k; smoothing of the tanh robust terms; paper
 
     def __post_init__(self) -> None:
+        check_fields(self, "gains")
         for f in dataclasses.fields(self):
-            check_range(f"gains.{f.name}", getattr(self, f.name), 0.0, lo_open=True)
+            check_range(f"gains.{f.name}", getattr(self, f.name), 0.0, GAIN_MAX, lo_open=True)
 
 
 @dataclass(frozen=True)
@@ -65,9 +68,12 @@ class RobustTerms:
     V_bar: float = 10000.0    # ft/s; upper bound of V (7846 -> 8846 ft/s in the paper's run) (ours)
 
     def __post_init__(self) -> None:
+        check_fields(self, "robust")
         for f in dataclasses.fields(self):
-            lo_open = f.name == "V_bar"
-            check_range(f"robust.{f.name}", getattr(self, f.name), 0.0, lo_open=lo_open)
+            if f.name == "V_bar":
+                check_range("robust.V_bar", self.V_bar, 0.0, 1e5, lo_open=True, unit="ft/s")
+            else:
+                check_range(f"robust.{f.name}", getattr(self, f.name), 0.0, GAIN_MAX)
 
 
 @dataclass(frozen=True)
@@ -98,12 +104,12 @@ class Adaptation:
     theta_prior_q: float = 0.0       # rad/s^2; the paper's theta'_q, open: as theta_prior_V
 
     def __post_init__(self) -> None:
+        check_fields(self, "adaptation")
+        limits = {"beta": (0.0, 1e6), "sigma": (0.0, 1e3), "theta_scale": (0.0, 1e3),
+                  "theta_prior": (-1e3, 1e3)}
         for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if f.name.startswith("theta_prior"):
-                check_range(f"adaptation.{f.name}", v)
-            else:
-                check_range(f"adaptation.{f.name}", v, 0.0)
+            lo, hi = limits[f.name.rsplit("_", 1)[0]]
+            check_range(f"adaptation.{f.name}", getattr(self, f.name), lo, hi)
 
 
 @dataclass(frozen=True)
@@ -127,17 +133,19 @@ class FuzzyPremises:
     type_reduction: str = "exact"   # exact switch points without iteration (docs/fuzzy.md) (ours)
 
     def __post_init__(self) -> None:
-        for name in ("V_range", "alpha_range", "gamma_range"):
+        check_fields(self, "fuzzy")
+        for name, lim, unit in (("V_range", (0.0, 1e5), "ft/s"),
+                                ("alpha_range", (-1.6, 1.6), "rad"),
+                                ("gamma_range", (-1.6, 1.6), "rad")):
             lo, hi = getattr(self, name)
+            for k, v in enumerate((lo, hi)):
+                check_range(f"fuzzy.{name}[{k}]", v, *lim, unit=unit)
             if not lo < hi:
                 raise ConfigError(f"key 'fuzzy.{name}' = [{lo}, {hi}] must have lower < upper")
-        if not 1 <= self.n_sets <= 9:
-            raise ConfigError(f"key 'fuzzy.n_sets' = {self.n_sets} is outside the allowed range [1, 9]")
-        check_range("fuzzy.width", self.width, 0.0, lo_open=True)
+        check_int("fuzzy.n_sets", self.n_sets, 1, 9)
+        check_range("fuzzy.width", self.width, 0.0, 10.0, lo_open=True)
         check_range("fuzzy.sigma_ratio", self.sigma_ratio, 0.0, 1.0, lo_open=True)
-        if self.type_reduction not in TYPE_REDUCTION_METHODS:
-            raise ConfigError(f"key 'fuzzy.type_reduction' = {self.type_reduction!r}; allowed: "
-                              f"{list(TYPE_REDUCTION_METHODS)}")
+        check_choice("fuzzy.type_reduction", self.type_reduction, TYPE_REDUCTION_METHODS)
 
 
 @dataclass(frozen=True)
@@ -160,12 +168,13 @@ class Filters:
     q_zeta: float = 0.9                   # well damped: no overshoot in q_c
 
     def __post_init__(self) -> None:
-        if self.hdot_source not in ("differentiator", "true"):
-            raise ConfigError(f"key 'filters.hdot_source' = {self.hdot_source!r}; allowed: "
-                              "['differentiator', 'true']")
+        check_fields(self, "filters")
+        check_choice("filters.hdot_source", self.hdot_source, ("differentiator", "true"))
         for f in dataclasses.fields(self):
             if f.name != "hdot_source":
-                check_range(f"filters.{f.name}", getattr(self, f.name), 0.0, lo_open=True)
+                hi, unit = (1e4, "rad/s") if f.name.endswith("omega") else (10.0, "")
+                check_range(f"filters.{f.name}", getattr(self, f.name), 0.0, hi, lo_open=True,
+                            unit=unit)
 
 
 @dataclass(frozen=True)
@@ -205,11 +214,9 @@ class ControllerSettings(TomlConfig):
     filters: Filters = field(default_factory=Filters)
 
     def __post_init__(self) -> None:
-        if self.mode not in MODES:
-            raise ConfigError(f"key 'mode' = {self.mode!r}; allowed: {list(MODES)}")
-        if not 1 <= self.fixed_point_passes <= 50:
-            raise ConfigError(f"key 'fixed_point_passes' = {self.fixed_point_passes} is outside the "
-                              "allowed range [1, 50]")
+        check_fields(self)
+        check_choice("mode", self.mode, MODES)
+        check_int("fixed_point_passes", self.fixed_point_passes, 1, 50)
 
     def theta0(self, seed: int, sizes: tuple[int, int, int, int]) -> tuple[np.ndarray, ...]:
         """Initial adaptive weights theta_k(0) = theta_scale_k U[-1, 1] for (V, gamma, alpha, q).
@@ -245,10 +252,28 @@ def controller_preset(name: str) -> ControllerSettings:
 
 
 def load_controller(spec: str | Path) -> ControllerSettings:
-    """A preset by name, or settings from a TOML file path."""
+    """A preset by name, or settings from a TOML file path.
+
+    Parameters
+    ----------
+    spec : str or Path
+        A preset name (:data:`PRESETS`) or a TOML file.
+
+    Raises
+    ------
+    ConfigError
+        For a name that is neither a preset nor an existing file, and for an invalid file.
+    """
     if isinstance(spec, str) and spec in PRESETS:
         return controller_preset(spec)
-    path = Path(spec)
-    if not path.is_file():
+    if not isinstance(spec, (str, Path)):
+        raise ConfigError(f"controller must be a preset name {list(PRESETS)} or a TOML file, got "
+                          f"{type(spec).__name__}")
+    try:
+        path = Path(spec)
+        exists = path.exists()
+    except (OSError, ValueError):
+        exists = False
+    if not exists:
         raise ConfigError(f"controller {str(spec)!r} is neither a preset {list(PRESETS)} nor a file")
     return ControllerSettings.from_toml(path)

@@ -27,7 +27,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from fahv.config import ConfigError, TomlConfig, check_range, from_mapping, to_mapping
+from fahv.config import (ConfigError, TomlConfig, check_choice, check_fields, check_range,
+                         from_mapping, show, to_mapping)
 from fahv.vehicle.actuators import ACTUATOR_PARAMETER_NAMES, N_ACTUATOR_PARAMETERS
 from fahv.vehicle.disturbances import GUST_KINDS, GUST_PARAMETER_NAMES, N_GUST_PARAMETERS
 from fahv.vehicle.sensors import N_SENSOR_PARAMETERS, N_SENSORS, SENSOR_NAMES
@@ -65,9 +66,11 @@ class SensorChannel:
     quantum: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("sigma", "tau", "delay", "quantum"):
-            check_range(f"sensors.{name}", getattr(self, name), 0.0)
-        check_range("sensors.bias", self.bias)
+        check_fields(self, "sensors")
+        for name, hi, unit in (("sigma", 1e4, ""), ("tau", 100.0, "s"), ("delay", 10.0, "s"),
+                               ("quantum", 1e4, "")):
+            check_range(f"sensors.{name}", getattr(self, name), 0.0, hi, unit=unit)
+        check_range("sensors.bias", self.bias, -1e4, 1e4)
 
     def row(self, scale: float = 1.0) -> tuple[float, float, float, float, float]:
         """(sigma, bias, tau, delay, quantum) in internal units (``scale`` converts the unit)."""
@@ -99,9 +102,11 @@ class RateGyro:
     quantum_deg: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("sigma_deg", "tau", "delay", "quantum_deg"):
-            check_range(f"sensors.q.{name}", getattr(self, name), 0.0)
-        check_range("sensors.q.bias_deg", self.bias_deg)
+        check_fields(self, "sensors.q")
+        for name, hi, unit in (("sigma_deg", 1e3, "deg/s"), ("tau", 100.0, "s"),
+                               ("delay", 10.0, "s"), ("quantum_deg", 1e3, "deg/s")):
+            check_range(f"sensors.q.{name}", getattr(self, name), 0.0, hi, unit=unit)
+        check_range("sensors.q.bias_deg", self.bias_deg, -1e3, 1e3, unit="deg/s")
 
     def row(self, scale: float = 1.0) -> tuple[float, float, float, float, float]:
         """(sigma, bias, tau, delay, quantum) in rad/s."""
@@ -117,6 +122,9 @@ class Sensors:
     h: SensorChannel = field(default_factory=SensorChannel)
     q: RateGyro = field(default_factory=RateGyro)
     hdot: SensorChannel = field(default_factory=SensorChannel)
+
+    def __post_init__(self) -> None:
+        check_fields(self, "sensors")
 
     def parameter_array(self, dt: float) -> np.ndarray:
         """Rows ``(sigma, bias, tau, delay_steps, quantum)`` per channel, internal units."""
@@ -152,10 +160,9 @@ class FlightComputer:
     computation_delay: bool = False
 
     def __post_init__(self) -> None:
-        if self.mode not in ("continuous", "sampled"):
-            raise ConfigError(f"key 'flight_computer.mode' = {self.mode!r}; allowed: "
-                              "['continuous', 'sampled']")
-        check_range("flight_computer.rate", self.rate, 0.0, lo_open=True, unit="Hz")
+        check_fields(self, "flight_computer")
+        check_choice("flight_computer.mode", self.mode, ("continuous", "sampled"))
+        check_range("flight_computer.rate", self.rate, 0.0, 1e5, lo_open=True, unit="Hz")
 
     def sample_steps(self, dt: float) -> int:
         """Integration steps per sample (1 for a continuous flight computer)."""
@@ -185,14 +192,13 @@ class Elevator:
     rate_limit_deg: float = 60.0
 
     def __post_init__(self) -> None:
-        if self.model not in ("ideal", "second-order"):
-            raise ConfigError(f"key 'actuators.elevator.model' = {self.model!r}; allowed: "
-                              "['ideal', 'second-order']")
-        check_range("actuators.elevator.bandwidth", self.bandwidth, 0.0, lo_open=True,
+        check_fields(self, "actuators.elevator")
+        check_choice("actuators.elevator.model", self.model, ("ideal", "second-order"))
+        check_range("actuators.elevator.bandwidth", self.bandwidth, 0.0, 1e4, lo_open=True,
                     unit="rad/s")
-        check_range("actuators.elevator.damping", self.damping, 0.0, lo_open=True)
-        check_range("actuators.elevator.rate_limit_deg", self.rate_limit_deg, 0.0, lo_open=True,
-                    unit="deg/s")
+        check_range("actuators.elevator.damping", self.damping, 0.0, 10.0, lo_open=True)
+        check_range("actuators.elevator.rate_limit_deg", self.rate_limit_deg, 0.0, 1e5,
+                    lo_open=True, unit="deg/s")
 
 
 @dataclass(frozen=True)
@@ -210,10 +216,9 @@ class FuelFlow:
     time_constant: float = 0.1
 
     def __post_init__(self) -> None:
-        if self.model not in ("ideal", "first-order"):
-            raise ConfigError(f"key 'actuators.fuel.model' = {self.model!r}; allowed: "
-                              "['ideal', 'first-order']")
-        check_range("actuators.fuel.time_constant", self.time_constant, 0.0, lo_open=True,
+        check_fields(self, "actuators.fuel")
+        check_choice("actuators.fuel.model", self.model, ("ideal", "first-order"))
+        check_range("actuators.fuel.time_constant", self.time_constant, 0.0, 100.0, lo_open=True,
                     unit="s")
 
 
@@ -223,6 +228,9 @@ class Actuators:
 
     elevator: Elevator = field(default_factory=Elevator)
     fuel: FuelFlow = field(default_factory=FuelFlow)
+
+    def __post_init__(self) -> None:
+        check_fields(self, "actuators")
 
     def parameter_array(self, phi_limits, delta_e_limits) -> np.ndarray:
         """The actuator block's parameters (:data:`ACTUATOR_PARAMETER_NAMES`)."""
@@ -273,13 +281,13 @@ class Gust:
     scale_length: float = 1750.0
 
     def __post_init__(self) -> None:
-        if self.kind not in GUST_KINDS:
-            raise ConfigError(f"key 'gust.kind' = {self.kind!r}; allowed: {list(GUST_KINDS)}")
-        check_range("gust.amplitude", self.amplitude, unit="ft/s")
-        check_range("gust.t_start", self.t_start, 0.0, unit="s")
-        check_range("gust.duration", self.duration, 0.0, lo_open=True, unit="s")
-        check_range("gust.sigma", self.sigma, 0.0, unit="ft/s")
-        check_range("gust.scale_length", self.scale_length, 0.0, lo_open=True, unit="ft")
+        check_fields(self, "gust")
+        check_choice("gust.kind", self.kind, GUST_KINDS)
+        check_range("gust.amplitude", self.amplitude, -1e3, 1e3, unit="ft/s")
+        check_range("gust.t_start", self.t_start, 0.0, 1e5, unit="s")
+        check_range("gust.duration", self.duration, 0.0, 1e5, lo_open=True, unit="s")
+        check_range("gust.sigma", self.sigma, 0.0, 1e3, unit="ft/s")
+        check_range("gust.scale_length", self.scale_length, 0.0, 1e6, lo_open=True, unit="ft")
 
     def parameter_array(self) -> np.ndarray:
         """The gust block's parameters (:data:`GUST_PARAMETER_NAMES`)."""
@@ -303,7 +311,8 @@ class Atmosphere:
     density_scale: float = 1.0
 
     def __post_init__(self) -> None:
-        check_range("atmosphere.density_scale", self.density_scale, 0.0, lo_open=True)
+        check_fields(self, "atmosphere")
+        check_range("atmosphere.density_scale", self.density_scale, 0.0, 10.0, lo_open=True)
 
 
 @dataclass(frozen=True)
@@ -326,6 +335,9 @@ class RealismProfile(TomlConfig):
     gust: Gust = field(default_factory=Gust)
     atmosphere: Atmosphere = field(default_factory=Atmosphere)
 
+    def __post_init__(self) -> None:
+        check_fields(self)
+
     @property
     def is_ideal(self) -> bool:
         """True for exact continuous measurements, a continuous controller and instant actuators."""
@@ -338,6 +350,8 @@ class RealismProfile(TomlConfig):
         """A copy with entries replaced by a nested mapping of the profile's layout."""
         if not overrides:
             return self
+        if not isinstance(overrides, Mapping):
+            raise ConfigError(f"key 'profile_overrides' must be a table, got {show(overrides)}")
         data = merge_overrides(to_mapping(self), overrides, where="profile_overrides")
         return from_mapping(RealismProfile, data)
 
@@ -354,6 +368,8 @@ def _whole_steps(key: str, seconds: float, dt: float) -> int:
 def merge_overrides(base: Mapping[str, Any], overrides: Mapping[str, Any], *,
                     where: str) -> dict[str, Any]:
     """``base`` with the entries of the nested mapping ``overrides`` replaced; unknown keys refused."""
+    if not isinstance(overrides, Mapping):
+        raise ConfigError(f"key '{where}' must be a table, got {show(overrides)}")
     out = dict(base)
     for k, v in overrides.items():
         if k not in out:
@@ -385,8 +401,15 @@ def load_profile(spec: "str | Path | RealismProfile | None") -> RealismProfile:
         return spec
     if isinstance(spec, str) and spec in PROFILES:
         return profile_preset(spec)
-    path = Path(spec)
-    if not path.is_file():
+    if not isinstance(spec, (str, Path)):
+        raise ConfigError(f"realism profile must be a name {list(PROFILES)}, a TOML file or a "
+                          f"RealismProfile, got {type(spec).__name__}")
+    try:
+        path = Path(spec)
+        exists = path.exists()
+    except (OSError, ValueError):
+        exists = False
+    if not exists:
         raise ConfigError(f"realism profile {str(spec)!r} is neither a shipped profile "
                           f"{list(PROFILES)} nor a file")
     return RealismProfile.from_toml(path)

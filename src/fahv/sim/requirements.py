@@ -14,7 +14,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from fahv.config import ConfigError, check_range, read_toml
+from fahv.config import ConfigError, check_choice, check_fields, check_range, read_toml, show
 
 __all__ = ["Requirement", "Requirements", "load_requirements", "default_requirements",
            "check_requirements", "all_met", "failed_names"]
@@ -47,13 +47,21 @@ class Requirement:
     when: str = "all"
 
     def __post_init__(self) -> None:
+        check_fields(self)
+        if not self.name.strip():
+            raise ConfigError("requirement: key 'name' must not be empty")
         if (self.max is None) == (self.min is None):
             raise ConfigError(f"requirement {self.name!r}: give exactly one of 'max' and 'min'")
-        if self.when not in WHEN:
-            raise ConfigError(f"requirement {self.name!r}: 'when' = {self.when!r}; allowed: "
-                              f"{list(WHEN)}")
+        check_choice(f"requirement {self.name!r}: when", self.when, WHEN)
         if not self.reason.strip():
             raise ConfigError(f"requirement {self.name!r}: a 'reason' is required")
+        for k in ("max", "min"):
+            if getattr(self, k) is not None:
+                check_range(f"requirement {self.name!r}: {k}", getattr(self, k), unit=self.unit)
+        known = measure_names()
+        if self.measure not in known:
+            raise ConfigError(f"requirement {self.name!r}: 'measure' = {show(self.measure)} is not a "
+                              f"measure of a run; allowed: {sorted(known)}")
 
     def applies(self, case: str) -> bool:
         """Whether the requirement applies to an uncertainty case."""
@@ -93,6 +101,16 @@ class Requirements:
     items: tuple[Requirement, ...] = field(default_factory=tuple)
     source: str = ""
 
+    def __post_init__(self) -> None:
+        check_fields(self)
+        check_range("measures.final_window", self.final_window, 0.0, 1e5, lo_open=True, unit="s")
+        check_range("measures.oscillation_cutoff", self.oscillation_cutoff, 0.0, 1e4,
+                    lo_open=True, unit="rad/s")
+        bad = [r for r in self.items if not isinstance(r, Requirement)]
+        if bad:
+            raise ConfigError(f"requirements: 'items' must hold Requirement objects, got "
+                              f"{show(bad[0])}")
+
     def applicable(self, case: str) -> tuple[Requirement, ...]:
         """The requirements that apply to an uncertainty case."""
         return tuple(r for r in self.items if r.applies(case))
@@ -102,23 +120,60 @@ class Requirements:
         return tuple(r.name for r in self.items)
 
 
+def measure_names() -> frozenset[str]:
+    """Names of every measure of a run (:func:`fahv.sim.results.metrics_from_raw`)."""
+    global _MEASURES
+    if _MEASURES is None:
+        import numpy as np
+
+        from fahv.sim import loop as lp
+        from fahv.sim.results import metrics_from_raw
+
+        m = metrics_from_raw(np.zeros(lp.N_METRICS), 0.005, np.zeros(lp.N_LOOP_DIAG),
+                             lp.STATUS_OK, 0.0)
+        _MEASURES = frozenset(m)
+    return _MEASURES
+
+
+_MEASURES: frozenset[str] | None = None
+
+
 def _parse(data: dict[str, Any], source: str) -> Requirements:
+    try:
+        return _parse_checked(data, source)
+    except ConfigError as exc:
+        if str(exc).startswith(f"{source}: "):
+            raise
+        raise ConfigError(f"{source}: {exc}") from None
+
+
+def _parse_checked(data: dict[str, Any], source: str) -> Requirements:
     allowed = {"name", "description", "measures", "requirement"}
     unknown = set(data) - allowed
     if unknown:
         raise ConfigError(f"{source}: unknown key(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
+    for k in ("name", "description"):
+        if k in data and not isinstance(data[k], str):
+            raise ConfigError(f"key '{k}' must be a string, got {show(data[k])}")
     measures = data.get("measures", {})
+    if not isinstance(measures, dict):
+        raise ConfigError(f"key 'measures' must be a table, got {show(measures)}")
     for k in measures:
         if k not in ("final_window", "oscillation_cutoff"):
             raise ConfigError(f"{source}: unknown key 'measures.{k}'; allowed: "
                               "['final_window', 'oscillation_cutoff']")
-    final_window = float(measures.get("final_window", 60.0))
-    cutoff = float(measures.get("oscillation_cutoff", 3.0))
-    check_range("measures.final_window", final_window, 0.0, lo_open=True, unit="s")
-    check_range("measures.oscillation_cutoff", cutoff, 0.0, lo_open=True, unit="rad/s")
+    final_window = measures.get("final_window", 60.0)
+    cutoff = measures.get("oscillation_cutoff", 3.0)
+    check_range("measures.final_window", final_window, 0.0, 1e5, lo_open=True, unit="s")
+    check_range("measures.oscillation_cutoff", cutoff, 0.0, 1e4, lo_open=True, unit="rad/s")
+    final_window, cutoff = float(final_window), float(cutoff)
     items = []
     fields = {"name", "measure", "max", "min", "unit", "when", "reason"}
-    for k, raw in enumerate(data.get("requirement", [])):
+    entries = data.get("requirement", [])
+    if not isinstance(entries, list):
+        raise ConfigError(f"key 'requirement' must be an array of tables ([[requirement]]), got "
+                          f"{show(entries)}")
+    for k, raw in enumerate(entries):
         if not isinstance(raw, dict):
             raise ConfigError(f"{source}: requirement #{k + 1} must be a table")
         bad = set(raw) - fields

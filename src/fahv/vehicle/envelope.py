@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
@@ -24,6 +23,7 @@ from typing import Any, Mapping
 import numpy as np
 from numba import njit
 
+from fahv.config import ConfigError, read_toml, show
 from fahv.vehicle.parameters import ParameterError
 
 __all__ = ["Envelope", "BOUND_NAMES", "CODE_INSIDE", "CODE_NONFINITE", "envelope_check",
@@ -56,6 +56,11 @@ _BOUND_INFO = {
     "delta_c_max": ("delta_c", "deg", "above actuator limit", True),
 }
 _ANGLE_BOUNDS = {n for n, info in _BOUND_INFO.items() if info[3]}
+# Physical range of every bound (internal units): V and h where the vehicle can fly at all, angles
+# within +/-90 deg, the fuel equivalence ratio non-negative and at most 10.
+_PHYSICAL = {"V": (0.0, 1e5, "ft/s"), "h": (-1e4, 1e6, "ft"), "alpha": (-math.pi / 2, math.pi / 2, "rad"),
+             "phi": (0.0, 10.0, ""), "delta_e": (-math.pi / 2, math.pi / 2, "rad"),
+             "delta_c": (-math.pi / 2, math.pi / 2, "rad")}
 # state index of the quantity each state bound refers to (V, h, alpha)
 _STATE_INDEX = {"V": 0, "h": 1, "alpha": 3}
 
@@ -86,9 +91,14 @@ class Envelope:
     def __post_init__(self) -> None:
         for name in BOUND_NAMES:
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ParameterError(f"envelope: '{name}' must be a finite number, got {v!r}")
+            if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.number)) \
+                    or not math.isfinite(v):
+                raise ParameterError(f"envelope: '{name}' must be a finite number, got {show(v)}")
             object.__setattr__(self, name, float(v))
+            lo, hi, unit = _PHYSICAL[_BOUND_INFO[name][0]]
+            if not lo <= float(v) <= hi:
+                raise ParameterError(f"envelope: '{name}' = {float(v)!r} {unit} is outside the "
+                                     f"physical range [{lo:.6g}, {hi:.6g}] {unit}".replace("  ", " "))
         for k in range(0, len(BOUND_NAMES), 2):
             lo, hi = BOUND_NAMES[k], BOUND_NAMES[k + 1]
             if not getattr(self, lo) < getattr(self, hi):
@@ -104,6 +114,8 @@ class Envelope:
     def from_dict(cls, data: Mapping[str, Any], *, source: str = "<dict>") -> "Envelope":
         """Build from a mapping; angle bounds may be given in rad (``alpha_min``) or in degrees
         (``alpha_min_deg``), not both. Unspecified bounds keep their defaults."""
+        if not isinstance(data, Mapping):
+            raise ParameterError(f"{source}: the envelope must be a table, got {show(data)}")
         kwargs: dict[str, float] = {}
         for key, val in data.items():
             name = key[:-4] if key.endswith("_deg") else key
@@ -114,7 +126,7 @@ class Envelope:
             if isinstance(val, bool) or not isinstance(val, (int, float)):
                 raise ParameterError(
                     f"{source}: envelope key '{key}' must be a number, got {type(val).__name__} "
-                    f"{val!r}")
+                    f"{show(val)}")
             if name in kwargs:
                 raise ParameterError(f"{source}: envelope bound '{name}' given twice "
                                      f"(as '{name}' and '{name}_deg')")
@@ -128,12 +140,10 @@ class Envelope:
     def from_toml(cls, path: str | Path, table: str = "envelope") -> "Envelope":
         """Load from the table ``[envelope]`` (or ``table``, dotted allowed) of a TOML file."""
         path = Path(path)
-        if not path.is_file():
-            raise ParameterError(f"envelope file not found: {path}")
         try:
-            data: Any = tomllib.loads(path.read_text())
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(f"{path}: not valid TOML ({exc})") from exc
+            data: Any = read_toml(path, what="envelope file")
+        except ConfigError as exc:
+            raise ParameterError(str(exc)) from None
         for part in table.split("."):
             if not isinstance(data, Mapping) or part not in data:
                 raise ParameterError(f"{path}: missing table '[{table}]'")
@@ -143,7 +153,16 @@ class Envelope:
         return cls.from_dict(data, source=str(path))
 
     def replace(self, **changes: float) -> "Envelope":
-        """A copy with some bounds changed (validated)."""
+        """A copy with some bounds changed (validated).
+
+        Parameters
+        ----------
+        **changes
+            Bound name (:data:`BOUND_NAMES`) -> value in internal units (rad for angles).
+        """
+        unknown = sorted(set(changes) - set(BOUND_NAMES))
+        if unknown:
+            raise ParameterError(f"envelope: unknown bound(s) {unknown}; allowed: {list(BOUND_NAMES)}")
         return dataclasses.replace(self, **changes)
 
 

@@ -12,13 +12,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
+import numbers
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+
+from fahv.config import ConfigError, read_toml, show
 
 __all__ = [
     "VehicleParameters",
@@ -33,8 +35,11 @@ __all__ = [
 ]
 
 
-class ParameterError(ValueError):
-    """A parameter file or value is invalid; the message names the key and what was expected."""
+class ParameterError(ConfigError):
+    """A parameter file or value is invalid; the message names the key and what was expected.
+
+    A :class:`~fahv.config.ConfigError` (and so a ``ValueError``), like every input error.
+    """
 
 
 # (toml group, name, length, lower bound, unit/description). length 0 = scalar, 9 = 3x3 matrix.
@@ -87,6 +92,19 @@ _SCHEMA: list[tuple[str, str, int, str | None, str]] = [
     ("generalized_forces", "N_eta", 9, None, "3x3, row i = mode i"),
 ]
 
+# Physical ranges (inclusive) beyond the sign bounds: values outside are refused because the model
+# is meaningless there (and numerically unsafe: hs -> 0 divides by zero, cbar = 1e30 overflows).
+# The shipped set sits two or more orders of magnitude inside every range.
+_RANGES: dict[str, tuple[float, float, str]] = {
+    "m": (1e-3, 1e7, "slug/ft"), "Iyy": (1e-3, 1e12, "slug ft^2/ft"), "S": (0.1, 1e4, "ft^2/ft"),
+    "cbar": (0.1, 1e3, "ft"), "zT": (-1e3, 1e3, "ft"), "g": (1.0, 100.0, "ft/s^2"),
+    "rho0": (1e-9, 1e-1, "slug/ft^3"), "h0": (-1e4, 5e5, "ft"), "hs": (1e3, 1e6, "ft"),
+    "zeta": (0.0, 10.0, ""), "omega": (1e-3, 1e4, "rad/s"),
+}
+#: Largest magnitude of a coefficient (thrust, lift, drag, moment, generalized forces) and of k_ec.
+COEFFICIENT_LIMIT = 1e6
+K_EC_LIMIT = 100.0
+
 # Groups whose coefficients the "x % aerodynamic uncertainty" perturbs (T, D, L, M of (7)-(10)).
 _AERO_GROUPS = ("thrust", "lift", "drag", "moment")
 AERO_COEFFICIENTS: tuple[str, ...] = tuple(n for g, n, *_ in _SCHEMA if g in _AERO_GROUPS)
@@ -117,27 +135,40 @@ for _name, _sl in LAYOUT.items():
 del _name, _sl
 
 
+def _is_number(v: Any) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+
+
+def _to_float(v: Any) -> float:
+    try:
+        return float(v)
+    except OverflowError:
+        return math.copysign(math.inf, v)
+
+
 def _as_value(group: str, name: str, n: int, raw: Any, source: str) -> float | tuple:
     key = f"{group}.{name}"
     if n == 0:
-        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+        if not _is_number(raw):
             raise ParameterError(
-                f"{source}: key '{key}' must be a number, got {type(raw).__name__} {raw!r}"
+                f"{source}: key '{key}' must be a number, got {type(raw).__name__} {show(raw)}"
             )
-        return float(raw)
+        return _to_float(raw)
     if n == 9:
         ok = (
-            isinstance(raw, list)
+            isinstance(raw, (list, tuple))
             and len(raw) == 3
-            and all(isinstance(r, list) and len(r) == 3 for r in raw)
+            and all(isinstance(r, (list, tuple)) and len(r) == 3 for r in raw)
         )
         if not ok:
-            raise ParameterError(f"{source}: key '{key}' must be a 3x3 list of numbers, got {raw!r}")
+            raise ParameterError(f"{source}: key '{key}' must be a 3x3 list of numbers, got "
+                                 f"{show(raw)}")
         flat = [v for r in raw for v in r]
     else:
-        if not isinstance(raw, list):
+        if not isinstance(raw, (list, tuple)):
             raise ParameterError(
-                f"{source}: key '{key}' must be a list of {n} numbers, got {type(raw).__name__} {raw!r}"
+                f"{source}: key '{key}' must be a list of {n} numbers, got {type(raw).__name__} "
+                f"{show(raw)}"
             )
         if len(raw) != n:
             raise ParameterError(
@@ -145,13 +176,14 @@ def _as_value(group: str, name: str, n: int, raw: Any, source: str) -> float | t
             )
         flat = list(raw)
     for v in flat:
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise ParameterError(f"{source}: key '{key}' must hold numbers only, got {v!r}")
-    return tuple(float(v) for v in flat)
+        if not _is_number(v):
+            raise ParameterError(f"{source}: key '{key}' must hold numbers only, got {show(v)}")
+    return tuple(_to_float(v) for v in flat)
 
 
 def _check_bound(key: str, value: float | tuple, bound: str | None, source: str) -> None:
     vals = value if isinstance(value, tuple) else (value,)
+    name = key.rsplit(".", 1)[-1]
     for v in vals:
         if not math.isfinite(v):
             raise ParameterError(f"{source}: key '{key}' must be finite, got {v!r}")
@@ -159,6 +191,36 @@ def _check_bound(key: str, value: float | tuple, bound: str | None, source: str)
             raise ParameterError(f"{source}: key '{key}' must be > 0 (physical), got {v!r}")
         if bound == "nonneg" and not v >= 0:
             raise ParameterError(f"{source}: key '{key}' must be >= 0, got {v!r}")
+        if name in _RANGES:
+            lo, hi, unit = _RANGES[name]
+            u = f" {unit}" if unit else ""
+            if not lo <= v <= hi:
+                raise ParameterError(f"{source}: key '{key}' = {v!r}{u} is outside the physical "
+                                     f"range [{lo:g}, {hi:g}]{u}")
+        elif key.startswith("meta.perturbation."):
+            if not -1.0 <= v <= 1.0:
+                raise ParameterError(f"{source}: key '{key}' = {v!r} is outside the allowed range "
+                                     "[-1, 1] (a relative error)")
+        else:
+            limit = K_EC_LIMIT if name == "k_ec" else COEFFICIENT_LIMIT
+            if not abs(v) <= limit:
+                raise ParameterError(f"{source}: key '{key}' = {v!r} is outside the allowed range "
+                                     f"[{-limit:g}, {limit:g}]")
+
+
+def _normalise(name: str, raw: Any, source: str) -> float | tuple:
+    """A value of :attr:`VehicleParameters.values` checked and in its canonical form (float, or
+    tuple of 3, or row-major tuple of 9 for ``N_eta``, given flat or nested)."""
+    n = _length(name)
+    group = _group(name)
+    if isinstance(raw, np.ndarray) or isinstance(raw, np.generic):
+        raw = raw.tolist()
+    if n == 9 and isinstance(raw, (list, tuple)) and len(raw) == 9 \
+            and not any(isinstance(r, (list, tuple)) for r in raw):
+        raw = [list(raw[3 * i:3 * i + 3]) for i in range(3)]
+    val = _as_value(group, name, n, raw, source)
+    _check_bound(f"{group}.{name}", val, _bound(name), source)
+    return val
 
 
 @dataclass(frozen=True)
@@ -199,8 +261,23 @@ class VehicleParameters:
             raise ParameterError(
                 f"{self.source}: unknown parameter names {unknown}; allowed: {list(PARAMETER_NAMES)}"
             )
-        if math.isnan(self.k_ec):
-            object.__setattr__(self, "k_ec", _derived_k_ec(self.values))
+        for attr in ("name", "source"):
+            if not isinstance(getattr(self, attr), str):
+                raise ParameterError(f"{self.source!s}: '{attr}' must be a string, got "
+                                     f"{show(getattr(self, attr))}")
+        values = {n: _normalise(n, self.values[n], self.source) for n in PARAMETER_NAMES}
+        object.__setattr__(self, "values", values)
+        if not _is_number(self.k_ec):
+            raise ParameterError(f"{self.source}: key 'vehicle.k_ec' must be a number, got "
+                                 f"{show(self.k_ec)}")
+        k_ec = _to_float(self.k_ec)
+        if math.isnan(k_ec):
+            k_ec = _derived_k_ec(self.values)
+        _check_bound("vehicle.k_ec", k_ec, None, self.source)
+        object.__setattr__(self, "k_ec", k_ec)
+        if not isinstance(self.perturbation, Mapping):
+            raise ParameterError(f"{self.source}: 'perturbation' must be a table, got "
+                                 f"{show(self.perturbation)}")
 
     def __getitem__(self, name: str) -> Any:
         if name == "k_ec":
@@ -234,7 +311,10 @@ class VehicleParameters:
             On an unknown name, a wrong type or length, or a non-physical value.
         """
         if "k_ec" in changes:
-            k_ec = float(changes.pop("k_ec"))
+            k_ec = changes.pop("k_ec")
+            if not _is_number(k_ec) or math.isnan(_to_float(k_ec)):
+                raise ParameterError(f"replace(): key 'vehicle.k_ec' must be a finite number, got "
+                                     f"{show(k_ec)}")
         elif {"CL_de", "CL_dc"} & set(changes):
             k_ec = float("nan")
         else:
@@ -260,7 +340,10 @@ class VehicleParameters:
             val = _as_value(group, key, n, raw, "replace()")
             _check_bound(f"{group}.{key}", val, _bound(key), "replace()")
             values[key] = val
-        return dataclasses.replace(self, values=values, k_ec=k_ec, name=self.name + "*")
+        try:
+            return dataclasses.replace(self, values=values, k_ec=k_ec, name=self.name + "*")
+        except ParameterError as exc:
+            raise ParameterError(str(exc).replace(f"{self.source}: ", "replace(): ", 1)) from None
 
     def as_dict(self) -> dict[str, Any]:
         """Plain dictionary (for JSON reports)."""
@@ -369,6 +452,9 @@ def parameters_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", nam
         On an unknown or missing group or key, a wrong type or length, or a non-physical value;
         the message names the key and what was expected.
     """
+    if not isinstance(data, Mapping):
+        raise ParameterError(f"{source}: a parameter set must be a table of groups, got "
+                             f"{show(data)}")
     groups = {g for g, *_ in _SCHEMA}
     for g, content in data.items():
         if g not in groups and g not in _INFO_GROUPS:
@@ -376,7 +462,7 @@ def parameters_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", nam
                 f"{source}: unknown group '[{g}]'; allowed: {sorted(groups | _INFO_GROUPS)}"
             )
         if g in groups and not isinstance(content, Mapping):
-            raise ParameterError(f"{source}: '[{g}]' must be a table")
+            raise ParameterError(f"{source}: '[{g}]' must be a table, got {show(content)}")
     values: dict[str, Any] = {}
     for g in groups:
         table = data.get(g)
@@ -401,7 +487,9 @@ def parameters_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", nam
         _check_bound("vehicle.k_ec", k_ec, None, source)
     meta = data.get("meta", {})
     if not isinstance(meta, Mapping):
-        raise ParameterError(f"{source}: '[meta]' must be a table")
+        raise ParameterError(f"{source}: '[meta]' must be a table, got {show(meta)}")
+    if "name" in meta and not isinstance(meta["name"], str):
+        raise ParameterError(f"{source}: key 'meta.name' must be a string, got {show(meta['name'])}")
     perturbation = _perturbation_record(meta.get("perturbation", {}), source)
     prov = data.get("provenance", {})
     if not isinstance(prov, Mapping) or not all(isinstance(v, str) for v in prov.values()):
@@ -447,16 +535,16 @@ def load_parameters(path: str | Path) -> VehicleParameters:
     Raises
     ------
     ParameterError
-        On an unknown or missing key, a wrong type, a wrong vector length or a non-physical value;
-        the message names the key and what was expected.
+        On a file that is missing, unreadable, not UTF-8 or not valid TOML, an unknown or missing
+        key, a wrong type, a wrong vector length or a non-physical value; the message names the
+        file, the key and what was expected.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise ParameterError(f"parameter file not found: {path}")
     try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{path}: not valid TOML ({exc})") from exc
+        data = read_toml(path, what="parameter file")
+    except ParameterError:
+        raise
+    except ConfigError as exc:
+        raise ParameterError(str(exc)) from None
     return parameters_from_dict(data, source=str(path))
 
 
