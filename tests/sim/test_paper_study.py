@@ -68,7 +68,7 @@ def test_other_presets_run_and_report(preset):
     assert len(r.t) > 0 and np.all(np.isfinite(r.final_state))
     if r.status != "completed":
         # a stopped run says which bound, when, and the last finite state, and keeps its data
-        assert "t = " in r.message and "last finite state" in r.message
+        assert "t = " in r.message and "last state inside the envelope" in r.message
         assert r.t[-1] < 300.0
         assert r.metrics["in_envelope"] is False
 

@@ -1,67 +1,467 @@
 """Simulation results: labelled time histories, the run measures, and export.
 
 Files are written to a temporary name in the target folder and renamed into place, so an
-interrupted save never leaves a truncated file that looks complete.
+interrupted save never leaves a truncated file that looks complete; the files of one save are
+renamed together after every one of them is written (:class:`FileGroup`), so a full disk leaves
+none of them rather than a table without its summary. Saved files get the permissions of the
+process's umask (0644 normally), as files created with ``open`` would. Result folders are
+locked while a study writes them (:func:`folder_lock`), cleared of the previous study's files
+(:func:`remove_stale`) and of leftover temporaries (:func:`sweep_partial`), and described by a
+manifest written last (:func:`write_manifest`).
 """
 
 from __future__ import annotations
 
 import contextlib
 import dataclasses
+import errno
+import hashlib
 import json
 import math
 import os
 import tempfile
+import threading
+import time
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
-from fahv.config import to_mapping
+from fahv.config import ConfigError, to_mapping
 from fahv.sim import loop as lp
 from fahv.vehicle.eom import STATE_NAMES
 
 __all__ = ["SimulationResult", "atomic_write", "atomic_write_via", "jsonable", "check_formats",
-           "md_escape",
-           "STATUS_TEXT", "metrics_from_raw"]
+           "md_escape", "md_code", "FileGroup", "folder_lock", "sweep_partial", "remove_stale",
+           "write_manifest", "read_manifest", "check_output_folder", "file_mode",
+           "STATUS_TEXT", "metrics_from_raw", "MANIFEST", "LOCK_FILE"]
 
 STATUS_TEXT = {lp.STATUS_OK: "completed", lp.STATUS_NONFINITE: "non-finite",
                lp.STATUS_ENVELOPE: "left envelope"}
 RAD2DEG = 180.0 / math.pi
+#: The manifest of a result folder (written last).
+MANIFEST = "manifest.json"
+#: The lock file of a result folder (held while a study or reproduction writes it).
+LOCK_FILE = ".fahv.lock"
+_PART = ".part"
+
+
+def _umask() -> int:
+    """The process's umask (read from /proc where possible: setting it is not thread-safe)."""
+    try:
+        with open("/proc/self/status", "rb") as fh:
+            for line in fh:
+                if line.startswith(b"Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)  # pragma: no cover - without /proc
+    os.umask(mask)
+    return mask
+
+
+def file_mode() -> int:
+    """Permission bits of a new file: ``0o666`` less the umask (0644 with the usual 022)."""
+    return 0o666 & ~_umask()
+
+
+def _fsync_dir(folder: Path) -> None:
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:  # pragma: no cover - a folder that cannot be opened
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover - file systems without directory fsync
+        pass
+    finally:
+        os.close(fd)
+
+
+def _fsync_file(path: str | Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _temp_beside(path: Path, suffix: str = "") -> str:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=_PART + suffix, dir=path.parent)
+    os.close(fd)
+    os.chmod(tmp, file_mode())
+    return tmp
 
 
 @contextlib.contextmanager
 def atomic_write(path: str | Path, mode: str = "wb"):
-    """Open a temporary file beside ``path`` and rename it to ``path`` only on success."""
+    """Open a temporary file beside ``path`` and rename it to ``path`` only on success.
+
+    Parameters
+    ----------
+    path : str or Path
+        The final file.
+    mode : str
+        ``open`` mode (``"w"`` or ``"wb"``).
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    tmp = _temp_beside(path)
     try:
-        with os.fdopen(fd, mode) as fh:
+        with open(tmp, mode) as fh:
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
+        _fsync_dir(path.parent)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
 
 
-def atomic_write_via(path: str | Path, writer) -> None:
-    """Call ``writer(tmp_path)`` for a library that writes by file name, then rename into place."""
+def atomic_write_via(path: str | Path, writer: Callable[[str], Any]) -> None:
+    """Call ``writer(tmp_path)`` for a library that writes by file name, then rename into place.
+
+    Parameters
+    ----------
+    path : str or Path
+        The final file.
+    writer : callable
+        Writes the file at the path it is given.
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part" + path.suffix,
-                               dir=path.parent)
-    os.close(fd)
+    tmp = _temp_beside(path, path.suffix)
     try:
         writer(tmp)
+        os.chmod(tmp, file_mode())
+        _fsync_file(tmp)
         os.replace(tmp, path)
+        _fsync_dir(path.parent)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+class FileGroup:
+    """Several files written as one: each to a temporary name, all renamed into place at the end.
+
+    Use as a context manager; :meth:`commit` renames the files in the order they were written
+    (write the summary or manifest last). Leaving the block without committing, or with an
+    exception, deletes the temporaries.
+
+    Parameters
+    ----------
+    folder : str or Path
+        Where the files go (created if needed).
+    """
+
+    def __init__(self, folder: str | Path) -> None:
+        self.folder = Path(folder)
+        self._pending: list[tuple[str, Path]] = []
+
+    def __enter__(self) -> "FileGroup":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.discard()
+
+    def write_via(self, name: str, writer: Callable[[str], Any]) -> Path:
+        """Write the file ``name`` with ``writer(tmp_path)``; returns its final path."""
+        final = self.folder / name
+        tmp = _temp_beside(final, final.suffix)
+        self._pending.append((tmp, final))
+        writer(tmp)
+        os.chmod(tmp, file_mode())
+        _fsync_file(tmp)
+        return final
+
+    def write_text(self, name: str, text: str) -> Path:
+        """Write the text file ``name``; returns its final path."""
+        def write(tmp):
+            with open(tmp, "w") as fh:
+                fh.write(text)
+        return self.write_via(name, write)
+
+    def commit(self) -> list[Path]:
+        """Rename every file into place (in order); returns the final paths."""
+        done = []
+        for tmp, final in self._pending:
+            os.replace(tmp, final)
+            done.append(final)
+        self._pending = []
+        if done:
+            _fsync_dir(self.folder)
+        return done
+
+    def discard(self) -> None:
+        """Delete the temporaries not yet committed."""
+        for tmp, _ in self._pending:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
+        self._pending = []
+
+
+def sweep_partial(folder: str | Path, *, recursive: bool = True) -> list[Path]:
+    """Delete the temporaries (``.<name>.<random>.part*``) an interrupted write left in a folder.
+
+    Call it only on a folder no other process is writing (under :func:`folder_lock`).
+
+    Parameters
+    ----------
+    folder : str or Path
+        The folder.
+    recursive : bool
+        Also its sub-folders.
+
+    Returns
+    -------
+    list of Path
+        The files deleted.
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        return []
+    pattern = f"**/.*{_PART}*" if recursive else f".*{_PART}*"
+    gone = []
+    for p in folder.glob(pattern):
+        if p.is_file() and not p.is_symlink():
+            with contextlib.suppress(FileNotFoundError):
+                p.unlink()
+                gone.append(p)
+    return gone
+
+
+_HELD: dict[str, list] = {}
+_HELD_LOCK = threading.Lock()
+
+
+@contextlib.contextmanager
+def folder_lock(folder: str | Path, what: str = "fahv"):
+    """Hold the lock of a result folder: refuse a second process writing the same folder.
+
+    The lock is an advisory ``flock`` on ``<folder>/.fahv.lock`` (released by the system when
+    the process ends, also when it is killed). It is re-entrant within one process.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The result folder (created if needed).
+    what : str
+        What holds the lock, written into the lock file and shown to a refused process.
+
+    Raises
+    ------
+    ConfigError
+        When another process holds the folder.
+    """
+    import fcntl
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    key = os.path.realpath(folder)
+    with _HELD_LOCK:
+        held = _HELD.get(key)
+        if held is not None:
+            held[1] += 1
+    if held is None:
+        fd = os.open(folder / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            try:
+                holder = os.pread(fd, 200, 0).decode(errors="replace").strip()
+            except OSError:  # pragma: no cover
+                holder = ""
+            os.close(fd)
+            if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+                raise ConfigError(f"{folder} is in use by another fahv process"
+                                  f"{' (' + holder + ')' if holder else ''}; wait for it to "
+                                  "finish or use another output folder") from None
+            raise
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{what}, pid {os.getpid()}, since {time.strftime('%Y-%m-%d %H:%M:%S')}"
+                  .encode(), 0)
+        with _HELD_LOCK:
+            _HELD[key] = [fd, 1]
+    try:
+        yield folder
+    finally:
+        with _HELD_LOCK:
+            entry = _HELD[key]
+            entry[1] -= 1
+            if entry[1] == 0:
+                del _HELD[key]
+                fcntl.flock(entry[0], fcntl.LOCK_UN)
+                os.close(entry[0])
+
+
+def check_output_folder(folder: str | Path, *, what: str = "output folder") -> Path:
+    """Make sure results can be written into ``folder`` before any compute.
+
+    Creates the folder if needed and writes, syncs and deletes a small probe file; a folder that
+    had to be created is removed again when the probe fails.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The folder.
+    what : str
+        Its name in messages (e.g. ``"--out"``).
+
+    Raises
+    ------
+    ConfigError
+        When the path is a file, the folder cannot be created, or it is not writable (read-only,
+        full, no permission); the message names the folder and the reason.
+    """
+    folder = Path(folder)
+    try:
+        if folder.exists() and not folder.is_dir():
+            raise ConfigError(f"{what} {folder} exists and is not a folder")
+        missing = []
+        p = folder
+        while not p.exists():
+            missing.append(p)
+            if p.parent == p:
+                break
+            p = p.parent
+        if p.exists() and not p.is_dir():
+            raise ConfigError(f"{what} {folder}: {p} is a file, not a folder")
+        folder.mkdir(parents=True, exist_ok=True)
+    except ConfigError:
+        raise
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"cannot create the {what} {folder}: "
+                          f"{getattr(exc, 'strerror', None) or exc}") from None
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".fahv-probe.", suffix=_PART, dir=folder)
+        try:
+            os.write(fd, b"\0" * 4096)
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+            os.unlink(probe)
+    except OSError as exc:
+        for m in missing:
+            with contextlib.suppress(OSError):
+                m.rmdir()
+        raise ConfigError(f"cannot write into the {what} {folder}: "
+                          f"{exc.strerror or exc}") from None
+    return folder
+
+
+def _inside(folder: Path, rel: str) -> Path | None:
+    """``folder / rel`` when it stays inside ``folder`` (a manifest entry), else None."""
+    if not isinstance(rel, str) or not rel or os.path.isabs(rel):
+        return None
+    p = (folder / rel)
+    try:
+        p.resolve().relative_to(folder.resolve())
+    except (ValueError, OSError):
+        return None
+    return p
+
+
+def read_manifest(folder: str | Path) -> dict | None:
+    """The manifest of a result folder, or None when there is none or it is unreadable."""
+    p = Path(folder) / MANIFEST
+    try:
+        data = json.loads(p.read_bytes())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def remove_stale(folder: str | Path, patterns: Sequence[str] = ()) -> list[Path]:
+    """Delete the files of a previous study or reproduction in a folder.
+
+    Removes the files the old manifest lists (only inside the folder), the manifest itself, and
+    the files matching ``patterns`` (the names the study writes, e.g. ``"fig3*.png"``); other
+    files are left alone. Call it under :func:`folder_lock`.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The result folder.
+    patterns : sequence of str
+        Glob patterns relative to the folder.
+
+    Returns
+    -------
+    list of Path
+        The files deleted.
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        return []
+    targets: list[Path] = []
+    man = read_manifest(folder)
+    if man is not None:
+        for entry in man.get("files", []):
+            rel = entry.get("path") if isinstance(entry, dict) else None
+            p = _inside(folder, rel)
+            if p is not None:
+                targets.append(p)
+    targets.append(folder / MANIFEST)
+    for pat in patterns:
+        targets.extend(folder.glob(pat))
+    gone = []
+    for p in targets:
+        if p.is_file() or p.is_symlink():
+            with contextlib.suppress(FileNotFoundError):
+                p.unlink()
+                gone.append(p)
+    return gone
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def write_manifest(folder: str | Path, files: Iterable[str | Path], **info: Any) -> Path:
+    """Write ``manifest.json`` (last): every file of the folder's result with size and SHA-256.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The result folder.
+    files : iterable of path
+        The files written (inside the folder).
+    **info
+        Further entries (what wrote the folder, study hash, ...).
+
+    Returns
+    -------
+    Path
+        The manifest.
+    """
+    from fahv import __version__
+
+    folder = Path(folder)
+    entries = []
+    seen = set()
+    for f in files:
+        p = Path(f)
+        try:
+            rel = p.resolve().relative_to(folder.resolve()).as_posix()
+        except ValueError:
+            continue
+        if rel in seen or rel == MANIFEST:
+            continue
+        seen.add(rel)
+        entries.append({"path": rel, "bytes": p.stat().st_size, "sha256": _sha256(p)})
+    data = {"fahv_version": __version__, "written": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            **jsonable(info), "files": entries}
+    p = folder / MANIFEST
+    with atomic_write(p, "w") as fh:
+        json.dump(data, fh, indent=2)
+    return p
 
 
 def metrics_from_raw(m: np.ndarray, dt: float, final_diag: np.ndarray | None,
@@ -150,7 +550,9 @@ class SimulationResult:
 
     @classmethod
     def from_arrays(cls, *, t, states, diagnostics, metrics_raw, status, steps_done, message,
-                    final_state, wall_time, run) -> "SimulationResult":
+                    final_state, wall_time, run, last_state=None) -> "SimulationResult":
+        """Wrap the outputs of the compiled loop (``last_state``: ``(t, x)`` of the last plant
+        state inside the envelope, reported in the message of a stopped run)."""
         final_diag = diagnostics[-1] if len(diagnostics) else None
         metrics = metrics_from_raw(metrics_raw, run.scenario.dt, final_diag, status, wall_time)
         for name, key in (("alpha_hat", "alpha"), ("gamma_hat", "gamma")):
@@ -158,10 +560,12 @@ class SimulationResult:
                 for m in [k for k in metrics if k.startswith(f"max_abs_{key}_error")]:
                     metrics[m] = math.nan
         config = run_config(run)
-        if message:
-            last = {n: float(v) for n, v in zip(STATE_NAMES, final_state[: lp.N_PLANT])}
-            message = f"{message}; last finite state: " + ", ".join(
-                f"{k} = {v:.6g}" for k, v in last.items())
+        if message and last_state is not None:
+            t_last, x_last = last_state
+            message = (f"{message}; last state inside the envelope (t = {t_last:.3f} s): "
+                       + ", ".join(f"{k} = {float(v):.6g}" for k, v in zip(STATE_NAMES, x_last)))
+        elif message:
+            message += "; no state inside the envelope (stopped at the initial state)"
         return cls(t=t, states=states, diagnostics=diagnostics, metrics=metrics,
                    status=STATUS_TEXT[int(status)], message=message,
                    final_state=final_state.copy(), config=config, wall_time=wall_time,
@@ -221,29 +625,27 @@ class SimulationResult:
         """
         formats = check_formats(formats)
         out_dir = Path(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
         written: dict[str, Path] = {}
         df = self.to_dataframe()
-        if "parquet" in formats:
-            p = out_dir / f"{stem}.parquet"
-            atomic_write_via(p, lambda tmp: df.to_parquet(tmp, index=False))
-            written["parquet"] = p
-        if "csv" in formats:
-            p = out_dir / f"{stem}.csv"
-            atomic_write_via(p, lambda tmp: df.to_csv(tmp, index=False))
-            written["csv"] = p
-        if "mat" in formats:
-            from scipy.io import savemat
+        with FileGroup(out_dir) as group:
+            if "parquet" in formats:
+                written["parquet"] = group.write_via(
+                    f"{stem}.parquet", lambda tmp: df.to_parquet(tmp, index=False))
+            if "csv" in formats:
+                written["csv"] = group.write_via(f"{stem}.csv",
+                                                 lambda tmp: df.to_csv(tmp, index=False))
+            if "mat" in formats:
+                from scipy.io import savemat
 
-            p = out_dir / f"{stem}.mat"
-            mdict = {k: df[k].to_numpy() for k in df.columns}
-            mdict["metrics"] = {k: (v if not isinstance(v, bool) else int(v))
-                                for k, v in self.metrics.items()}
-            atomic_write_via(p, lambda tmp: savemat(tmp, mdict, do_compression=True))
-            written["mat"] = p
-        p = out_dir / f"{stem}.json"
-        with atomic_write(p, "w") as fh:
-            json.dump(jsonable(self.summary()), fh, indent=2)
-        written["json"] = p
+                mdict = {k: df[k].to_numpy() for k in df.columns}
+                mdict["metrics"] = {k: (v if not isinstance(v, bool) else int(v))
+                                    for k, v in self.metrics.items()}
+                written["mat"] = group.write_via(
+                    f"{stem}.mat", lambda tmp: savemat(tmp, mdict, do_compression=True))
+            written["json"] = group.write_text(
+                f"{stem}.json", json.dumps(jsonable(self.summary()), indent=2))
+            group.commit()     # the JSON summary is renamed last
         return written
 
 
@@ -260,11 +662,42 @@ def check_formats(formats: Iterable[str]) -> list[str]:
 
 
 def md_escape(text: Any) -> str:
-    """A user-supplied name made safe inside Markdown: one line, no table or code delimiters."""
+    """A user-supplied name made safe as Markdown text: one line, every markup character escaped.
+
+    Parameters
+    ----------
+    text : object
+        The name (any characters, newlines included).
+
+    Returns
+    -------
+    str
+        Whitespace runs (newlines included) collapsed to one space; ``\\ ` * _ | [ ] < > # ! ~ $``
+        escaped with a backslash, so the text cannot start a line, a table cell, a heading, a
+        link, HTML or emphasis.
+    """
     out = " ".join(str(text).split())
-    for ch in "\\`*_|[]<>#":
+    for ch in "\\`*_|[]<>#!~$":
         out = out.replace(ch, "\\" + ch)
     return out
+
+
+def md_code(text: Any) -> str:
+    """A user-supplied name as a Markdown code span, safe in text and in table cells.
+
+    Parameters
+    ----------
+    text : object
+        The name.
+
+    Returns
+    -------
+    str
+        ```name``` on one line; backticks inside become ``'`` (a code span cannot escape them)
+        and ``|`` becomes ``\\|`` (GitHub tables split cells at ``|`` even inside code).
+    """
+    out = " ".join(str(text).split()).replace("`", "'").replace("|", "\\|")
+    return f"`{out or ' '}`"
 
 
 def jsonable(obj: Any) -> Any:

@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import time
+from os import PathLike
 from typing import Any, Mapping
 
 import numpy as np
 
-from fahv.config import ConfigError
+from fahv.config import ConfigError, check_range, show
 from fahv.control.base import ControllerBlock
 from fahv.control.fuzzy_backstepping import FuzzyBacksteppingController
 from fahv.control.references import (N_REFERENCE_PARAMETERS, REFERENCE_PARAMETER_NAMES,
@@ -27,15 +29,16 @@ from fahv.sim.results import SimulationResult
 from fahv.sim.scenario import Scenario, load_scenario, paper_scenario
 from fahv.sim.stability import check_step_size
 from fahv.vehicle.actuators import ACTUATOR_STATE_NAMES, A_DE, A_PHI
-from fahv.vehicle.envelope import Envelope, envelope_violation
+from fahv.vehicle.envelope import BOUND_NAMES, CODE_INSIDE, Envelope, envelope_check, \
+    envelope_violation
 from fahv.vehicle.eom import STATE_NAMES
 from fahv.vehicle.parameters import I_RHO0, VehicleParameters, default_parameters, load_parameters
-from fahv.vehicle.sensors import N_SENSORS, true_signals
-from fahv.vehicle.trim import trim_level
+from fahv.vehicle.sensors import N_SENSORS, SENSOR_NAMES, true_signals
+from fahv.vehicle.trim import TrimError, trim_level
 from fahv.vehicle.uncertainty import apply_perturbation, uncertainty_case
 
 __all__ = ["simulate", "prepare", "run_prepared", "PreparedRun", "truth_parameters",
-           "resolve_inputs", "as_controller_block"]
+           "resolve_inputs", "as_controller_block", "closed_loop_state_names"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -109,7 +112,29 @@ def as_controller_block(controller, theta0=None) -> ControllerBlock:
 
 def resolve_inputs(vehicle, controller, scenario):
     """Defaults and names/paths turned into (VehicleParameters, ControllerSettings or block,
-    Scenario)."""
+    Scenario).
+
+    Parameters
+    ----------
+    vehicle : VehicleParameters, path or None
+        Nominal parameter set or a TOML file (default: the shipped set).
+    controller : ControllerBlock, ControllerSettings, preset name, path or None
+        Default: the ``default`` preset.
+    scenario : Scenario, ``"paper"``, path or None
+        Default: the paper scenario.
+
+    Raises
+    ------
+    ConfigError
+        For an argument of the wrong kind, and for every problem of a file it names.
+    """
+    for name, value, kinds in (("vehicle", vehicle, (VehicleParameters, str, PathLike)),
+                               ("controller", controller,
+                                (ControllerSettings, ControllerBlock, str, PathLike)),
+                               ("scenario", scenario, (Scenario, str, PathLike))):
+        if value is not None and not isinstance(value, kinds):
+            raise ConfigError(f"{name} must be one of {[k.__name__ for k in kinds]} or None, got "
+                              f"{type(value).__name__}")
     if vehicle is None:
         vehicle = default_parameters()
     elif not isinstance(vehicle, VehicleParameters):
@@ -192,11 +217,80 @@ def _initial_measurements(x0, ps, key, max_delay) -> np.ndarray:
 
 def _initial_state(scenario, initial_offset) -> np.ndarray:
     x0 = scenario.initial_state.as_array()
-    for k, v in (initial_offset or {}).items():
+    if initial_offset is None:
+        return x0
+    if not isinstance(initial_offset, Mapping):
+        raise ConfigError(f"initial_offset must be a mapping of state name -> offset, got "
+                          f"{show(initial_offset)}")
+    for k, v in initial_offset.items():
         if k not in STATE_NAMES:
             raise ConfigError(f"unknown initial-state offset {k!r}; allowed: {list(STATE_NAMES)}")
+        check_range(f"initial_offset.{k}", v)
         x0[STATE_NAMES.index(k)] += float(v)
     return x0
+
+
+#: The scenario key of each plant state (the modal coordinates are the entries of ``eta``).
+_STATE_KEYS = {n: f"initial_state.{n}" for n in STATE_NAMES[:5]}
+_STATE_KEYS.update({n: f"initial_state.eta[{i}]" for i, n in enumerate(STATE_NAMES[5:])})
+
+
+def _check_against_envelope(x0: np.ndarray, scenario: Scenario, envelope: Envelope) -> None:
+    """The initial state inside the envelope and the commanded targets inside its V, h bounds."""
+    for i, v in enumerate(x0):
+        if not math.isfinite(v):
+            raise ConfigError(f"key '{_STATE_KEYS[STATE_NAMES[i]]}': the initial state (with its "
+                              f"offset) is not finite: {v!r}")
+    code = int(envelope_check(x0, envelope.to_array()))
+    if code != CODE_INSIDE:
+        qty = BOUND_NAMES[code - 1].rsplit("_", 1)[0]
+        raise ConfigError(f"key '{_STATE_KEYS[qty]}': the initial state is outside the flight "
+                          f"envelope: {envelope_violation(x0, envelope)}")
+    c = scenario.commands
+    for key, qty, target, lo, hi, unit in (
+            ("commands.V_step", "V", x0[0] + c.V_step, envelope.V_min, envelope.V_max, "ft/s"),
+            ("commands.h_step", "h", x0[1] + c.h_step, envelope.h_min, envelope.h_max, "ft")):
+        if not lo <= target <= hi:
+            raise ConfigError(f"key '{key}' commands {qty} = {target:g} {unit}, outside the flight "
+                              f"envelope [{lo:g}, {hi:g}] {unit}")
+
+
+def _check_theta0(theta0) -> None:
+    if theta0 is None:
+        return
+    if isinstance(theta0, (str, bytes, Mapping)) or not hasattr(theta0, "__len__") \
+            or len(theta0) != 4:
+        raise ConfigError("theta0 must be 4 arrays (V, gamma, alpha, q weights), got "
+                          f"{show(theta0)}")
+    for k, arr in enumerate(theta0):
+        try:
+            a = np.asarray(arr, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(f"theta0[{k}] must be an array of numbers, got {show(arr)}") from None
+        if a.ndim != 1 or not np.all(np.isfinite(a)):
+            raise ConfigError(f"theta0[{k}] must be a 1-D array of finite numbers, got "
+                              f"{show(arr)}")
+
+
+def _check_noise_key(noise_key):
+    if noise_key is None:
+        return
+    ok = (not isinstance(noise_key, (str, bytes)) and hasattr(noise_key, "__len__")
+          and len(noise_key) == 2
+          and all(isinstance(k, numbers.Integral) and not isinstance(k, bool)
+                  and 0 <= k <= 2 ** 63 - 1 for k in noise_key))
+    if not ok:
+        raise ConfigError(f"noise_key must be two integers in [0, 2^63 - 1], got {show(noise_key)}")
+
+
+def _trim(x0, vehicle, scenario):
+    try:
+        return trim_level(x0[0], x0[1], vehicle)
+    except TrimError as exc:
+        raise ConfigError(
+            f"no level trim at the initial state (initial_state.V = {x0[0]:g} ft/s, "
+            f"initial_state.h = {x0[1]:g} ft) of parameter set {vehicle.name!r} "
+            f"({vehicle.source}): {exc}") from None
 
 
 def prepare(vehicle: VehicleParameters | str | None = None,
@@ -213,17 +307,30 @@ def prepare(vehicle: VehicleParameters | str | None = None,
     noise (default ``(scenario.seed, 0)``) and ``check_step`` runs the step-size check.
     """
     vehicle, controller, scenario = resolve_inputs(vehicle, controller, scenario)
+    for name, value, kind in (("envelope", envelope, Envelope), ("truth", truth, VehicleParameters),
+                              ("requirements", requirements, Requirements)):
+        if value is not None and not isinstance(value, kind):
+            raise ConfigError(f"{name} must be a {kind.__name__} or None, got "
+                              f"{type(value).__name__}")
+    _check_theta0(theta0)
+    _check_noise_key(noise_key)
     block = as_controller_block(controller, theta0)
     prof = load_profile(profile if profile is not None else scenario.profile)
     prof = prof.with_overrides(scenario.profile_overrides)
     requirements = requirements or default_requirements()
     envelope = envelope or Envelope()
+    dt = scenario.dt
+    if requirements.oscillation_cutoff * dt >= math.pi * 0.9:
+        raise ConfigError(
+            f"requirements {requirements.name!r}: key 'measures.oscillation_cutoff' = "
+            f"{requirements.oscillation_cutoff:g} rad/s is beyond 0.9 x the Nyquist frequency "
+            f"pi/dt = {math.pi / dt:.4g} rad/s of dt = {dt} s")
     truth = truth if truth is not None else truth_parameters(vehicle, scenario)
     p_truth = truth.to_array()
     p_truth[I_RHO0] *= prof.atmosphere.density_scale
-    dt = scenario.dt
     x0 = _initial_state(scenario, initial_offset)
-    trim = trim_level(x0[0], x0[1], vehicle)
+    _check_against_envelope(x0, scenario, envelope)
+    trim = _trim(x0, vehicle, scenario)
     u0 = np.array([trim.phi, trim.delta_e])
 
     ps = prof.sensors.parameter_array(dt)
@@ -242,6 +349,15 @@ def prepare(vehicle: VehicleParameters | str | None = None,
     r0 = np.zeros(N_REFERENCES)
     reference_outputs(0.0, xr0, pr, r0)
     arrays = block.build(vehicle, scenario, envelope, y0, r0, u0)
+    sizes = getattr(block, "theta_sizes", None)
+    if theta0 is not None and sizes is not None:
+        for k, (arr, n) in enumerate(zip(theta0, sizes)):
+            if np.size(arr) != n:
+                raise ConfigError(f"theta0[{k}] must have {n} weights, got {np.size(arr)}")
+    if not np.all(np.isfinite(arrays.x0)):
+        bad = [block.state_names[i] if i < len(block.state_names) else f"state {i}"
+               for i in np.flatnonzero(~np.isfinite(arrays.x0))]
+        raise ConfigError(f"controller {block.name!r}: non-finite initial state {bad}")
     pl = _loop_parameters(scenario, prof, requirements, block, arrays.n_work, max_delay, u0)
     if check_step:
         check_step_size(vehicle, x0, dt, prof, block, pl)
@@ -259,6 +375,7 @@ def prepare(vehicle: VehicleParameters | str | None = None,
     state_columns = (tuple(STATE_NAMES) + ACTUATOR_STATE_NAMES + REFERENCE_STATE_NAMES
                      + tuple(block.state_names[:n_stored]))
     diag_columns = lp.LOOP_DIAG_NAMES + tuple(block.diag_names)
+    scenario.check_history_size(sel.size + len(diag_columns))
     return PreparedRun(z0=z0, p_truth=p_truth, blocks=(ps, pa, pg, pr, pl), key=key,
                        ctrl=(arrays.params, arrays.data), env=envelope.to_array(),
                        loop=lp.compile_loop(block.kernel), vehicle=vehicle, truth=truth,
@@ -321,7 +438,13 @@ def simulate(vehicle: VehicleParameters | str | None = None,
 
 
 def run_prepared(run: PreparedRun) -> SimulationResult:
-    """Integrate a :class:`PreparedRun` and wrap the result."""
+    """Integrate a :class:`PreparedRun` and wrap the result.
+
+    A run that stops early says why in its ``message``: for a departure from the envelope, which
+    bound and when; for a non-finite value, which quantity went non-finite (a state, a
+    derivative, a command or a diagnostic) and when; then the last state inside the envelope
+    (the step before the stop, recomputed by integrating again up to it).
+    """
     sc = run.scenario
     n_steps, decim = sc.n_steps, sc.decimation
     n_out = n_steps // decim + 2
@@ -336,12 +459,133 @@ def run_prepared(run: PreparedRun) -> SimulationResult:
         run.state_sel, metrics)
     wall = time.perf_counter() - t0
     message = ""
-    if status == lp.STATUS_ENVELOPE:
-        message = (f"left the envelope at t = {steps * sc.dt:.3f} s: "
-                   f"{envelope_violation(z[:lp.N_PLANT], run.envelope)}")
-    elif status == lp.STATUS_NONFINITE:
-        message = f"non-finite value at t = {steps * sc.dt:.3f} s (last finite state kept)"
+    last = None
+    if status != lp.STATUS_OK:
+        message, last = _stop_message(run, status, steps, z, out_t[:n_written], out_d[:n_written])
     return SimulationResult.from_arrays(
         t=out_t[:n_written], states=out_z[:n_written], diagnostics=out_d[:n_written],
         metrics_raw=metrics, status=status, steps_done=steps, message=message,
-        final_state=z, wall_time=wall, run=run)
+        final_state=z, wall_time=wall, run=run, last_state=last)
+
+
+def closed_loop_state_names(run: PreparedRun) -> tuple[str, ...]:
+    """Names of every entry of the closed-loop state ``z`` of a prepared run (layout of
+    :mod:`fahv.sim.loop`)."""
+    n_ctrl = run.z0.size - lp.Z_CTRL
+    names = list(run.controller.state_names)[:n_ctrl]
+    names += [f"controller state {i}" for i in range(len(names), n_ctrl)]
+    return (tuple(STATE_NAMES) + tuple(ACTUATOR_STATE_NAMES)
+            + tuple(f"{s} sensor lag" for s in SENSOR_NAMES) + ("gust filter",)
+            + tuple(REFERENCE_STATE_NAMES) + tuple(names))
+
+
+def _state_at(run: PreparedRun, n: int) -> np.ndarray:
+    """The closed-loop state after ``n`` steps, integrated again (the loop is deterministic)."""
+    z = run.z0.copy()
+    ncol = len(run.diag_columns)
+    run.loop.integrate(z, run.scenario.dt, n, n + 1, run.all_blocks, run.ctrl, run.env,
+                       np.full(2, np.nan), np.full((2, run.state_sel.size), np.nan),
+                       np.full((2, ncol), np.nan), run.state_sel, np.zeros(lp.N_METRICS))
+    return z
+
+
+def _rhs_python(run: PreparedRun, t: float, z: np.ndarray, step: int, u_hold) -> tuple:
+    """The closed-loop derivative and diagnostics at ``(t, z)``, evaluated from Python.
+
+    Uses the loop's right-hand side with fresh scratch arrays (exact for continuous flight
+    computers without sensor delays; with delays or a sampled computer the delayed measurements
+    or held commands are approximations). Returns ``(dz, diag)``.
+    """
+    p_truth, ps, pa, pg, pr, pl, key = run.all_blocks
+    u0 = np.array([pl[lp.LP_PHI0], pl[lp.LP_DELTA_E0]])
+    hold = np.array(u_hold, dtype=float) if u_hold is not None else u0.copy()
+    scratch = (np.zeros(int(pl[lp.LP_N_WORK])), np.zeros(N_SENSORS), np.zeros(N_REFERENCES),
+               u0.copy(), hold, u0.copy(),
+               np.zeros((N_SENSORS, int(pl[lp.LP_DELAY_CAPACITY]) + 1)), np.zeros(N_SENSORS),
+               np.zeros(N_SENSORS), np.zeros(1))
+    dz = np.zeros(z.size)
+    diag = np.zeros(len(run.diag_columns))
+    run.loop.rhs.py_func(t, z, step, run.all_blocks, run.ctrl, scratch, dz,
+                         diag[:lp.N_LOOP_DIAG], diag[lp.N_LOOP_DIAG:])
+    return dz, diag
+
+
+def _nonfinite_names(values: np.ndarray, names, skip=()) -> list[str]:
+    return [f"{names[i]} = {float(values[i])!r}" for i in np.flatnonzero(~np.isfinite(values))
+            if i not in skip]
+
+
+def _diag_unchecked(run: PreparedRun) -> set[int]:
+    """Diagnostic columns the loop does not require finite (observer errors without estimates)."""
+    return set(range(lp.D_ALPHA_ERROR, lp.N_LOOP_DIAG))
+
+
+def _nonfinite_quantity(run, steps, z, out_t, out_d) -> tuple[str, float, bool]:
+    """Which quantity went non-finite, when, and whether ``z`` is the state at that step."""
+    dt = run.scenario.dt
+    names = closed_loop_state_names(run)
+    skip = _diag_unchecked(run)
+    at_step = len(out_t) > 0 and out_t[-1] == steps * dt
+    bad = _nonfinite_names(z, names)
+    if bad:
+        return "state " + ", ".join(bad), steps * dt, True
+    if at_step:   # the loop stored the stopping step: its commands and diagnostics
+        bad = _nonfinite_names(out_d[-1], run.diag_columns, skip)
+        if bad:
+            return "signal " + ", ".join(bad), steps * dt, True
+    u_hold = None
+    if at_step:
+        u_hold = out_d[-1][[lp.D_PHI_CMD, lp.D_DELTA_E_CMD]]
+    try:
+        if at_step:  # the derivative at the stopping state
+            dz, diag = _rhs_python(run, steps * dt, z, steps, u_hold)
+            bad = _nonfinite_names(dz, [f"d/dt {n}" for n in names])
+            bad += _nonfinite_names(diag, run.diag_columns, skip)
+            if bad:
+                return ", ".join(bad), steps * dt, True
+        else:        # the RK4 step from z (steps - 1) gave a non-finite state: find the stage
+            k, t = steps - 1, (steps - 1) * dt
+            zs, ts = z, t
+            for label, c_next in (("k1", 0.5), ("k2", 0.5), ("k3", 1.0), ("k4", None)):
+                dz, _ = _rhs_python(run, ts, zs, k, u_hold)
+                bad = _nonfinite_names(dz, [f"d/dt {n}" for n in names])
+                if bad:
+                    return (f"{', '.join(bad)} (RK4 stage {label} of the step from "
+                            f"t = {t:.6g} s)"), steps * dt, False
+                if c_next is None:
+                    break
+                zs, ts = z + c_next * dt * dz, t + c_next * dt
+                bad = _nonfinite_names(zs, names)
+                if bad:
+                    return (f"state {', '.join(bad)} (RK4 stage after {label} of the step from "
+                            f"t = {t:.6g} s)"), steps * dt, False
+            return (f"the RK4 combination of finite stages overflowed in the step from "
+                    f"t = {t:.6g} s"), steps * dt, False
+    except Exception:  # the Python evaluation is a diagnostic aid only
+        pass
+    return "a state derivative (not identified)", steps * dt, at_step
+
+
+def _stop_message(run, status, steps, z, out_t, out_d):
+    """The message of a stopped run and its last state inside the envelope ``(t, x)``."""
+    dt = run.scenario.dt
+    env = run.env
+    if status == lp.STATUS_ENVELOPE:
+        message = (f"left the envelope at t = {steps * dt:.3f} s: "
+                   f"{envelope_violation(z[:lp.N_PLANT], run.envelope)}")
+        z_at, t_at = None, steps * dt
+        inside_now = False
+    else:
+        what, t_stop, z_is_at_stop = _nonfinite_quantity(run, steps, z, out_t, out_d)
+        message = f"non-finite value at t = {t_stop:.3f} s: {what}"
+        t_at = steps * dt if z_is_at_stop else (steps - 1) * dt
+        inside_now = bool(np.all(np.isfinite(z))) and \
+            int(envelope_check(z[:lp.N_PLANT], env)) == CODE_INSIDE
+        z_at = z
+    if inside_now:
+        return message, (t_at, z_at[:lp.N_PLANT].copy())
+    n_prev = int(round(t_at / dt)) - 1
+    if n_prev < 0:
+        return message, None
+    z_prev = _state_at(run, n_prev)
+    return message, (n_prev * dt, z_prev[:lp.N_PLANT].copy())
