@@ -9,7 +9,15 @@ points or the scheduler.
 
 The runs of a batch are integrated in parallel, one thread per core, by the same compiled loop
 as a single run (:func:`fahv.sim.loop.integrate_many`). Each finished batch is saved atomically in
-``<out>/batches/``; running the same study again continues from what was finished.
+``<out>/batches/``; running the same study again continues from what was finished, also with a
+different batch size or more runs.
+
+A study folder is kept consistent: a lock refuses a second study in the same folder while one
+runs; ``study.json`` says which study the folder holds (checked, and written atomically); every
+batch file carries the study's hash, the package version and a checksum of its arrays, and a
+batch that does not match (another study's, another version's, edited or damaged) is refused;
+the previous study's reports are removed when a changed study starts, leftover temporaries are
+swept, and ``manifest.json`` is written last by :func:`write_report`.
 """
 
 from __future__ import annotations
@@ -17,32 +25,51 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import socket
 import time
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from fahv.config import ConfigError, to_mapping
+from fahv.config import ConfigError, check_int, check_range, show, to_mapping
 from fahv.control.settings import ControllerSettings
 from fahv.sim import loop as lp
 from fahv.sim.profiles import RealismProfile, load_profile
 from fahv.sim.requirements import (Requirements, check_requirements, default_requirements,
                                    failed_names)
-from fahv.sim.results import jsonable, atomic_write, atomic_write_via, md_escape, metrics_from_raw
+from fahv.sim.results import (atomic_write, atomic_write_via, folder_lock, jsonable, md_code,
+                              metrics_from_raw, read_manifest, remove_stale, sweep_partial,
+                              write_manifest)
 from fahv.sim.run import as_controller_block, resolve_inputs, prepare, run_prepared
-from fahv.sim.scenario import Scenario
+from fahv.sim.scenario import SEED_MAX, Scenario, _gib, available_memory
 from fahv.vehicle.envelope import envelope_message
 from fahv.vehicle.eom import STATE_NAMES
 from fahv.vehicle.parameters import VehicleParameters
 from fahv.vehicle.uncertainty import (UNCERTAINTY_CASES, apply_perturbation, net_direct_lift,
                                       uncertainty_case)
 
-__all__ = ["MonteCarloStudy", "MonteCarloResult", "run_monte_carlo", "run_seed"]
+__all__ = ["MonteCarloStudy", "MonteCarloResult", "run_monte_carlo", "run_seed", "write_report",
+           "MAX_RUNS", "MAX_BATCH_SIZE", "REPORT_PATTERNS", "load_batch"]
 
 #: Diagnostic channels kept for every run (for the error-envelope figure).
 TRACE_CHANNELS = ("e_V", "e_h")
+#: Most runs of one study, and of one batch.
+MAX_RUNS = 1_000_000
+MAX_BATCH_SIZE = 10_000
+#: Memory one run's record, measures and table row take, bytes (measured: ~8 kB; with margin).
+_RUN_RECORD_BYTES = 16 * 1024
+#: The files :func:`write_report` writes (removed when a changed study starts in the folder).
+REPORT_PATTERNS = ("runs.parquet", "runs.csv", "summary.json", "summary.md",
+                   "error_envelope.png", "error_envelope.pdf", "histograms.png", "histograms.pdf",
+                   "worst_run_tracking.png", "worst_run_tracking.pdf", "worst_run_states.png",
+                   "worst_run_states.pdf")
+# per-run arrays of a batch file, and the stamp entries
+_RUN_ARRAYS = ("index", "trace_t", "trace", "metrics", "status", "steps", "env_code", "z_final",
+               "net_direct_lift")
+_STAMP = ("study_hash", "fahv_version", "checksum")
 
 
 def run_seed(study_seed: int, index: int) -> int:
@@ -82,19 +109,32 @@ class MonteCarloStudy:
     batch_size: int = 20
 
     def __post_init__(self) -> None:
-        if self.n_runs < 1:
+        if isinstance(self.n_runs, int) and not isinstance(self.n_runs, bool) and self.n_runs < 1:
             raise ConfigError(f"n_runs = {self.n_runs} must be >= 1")
+        check_int("n_runs", self.n_runs, 1, MAX_RUNS)
         if self.uncertainty not in UNCERTAINTY_CASES:
-            raise ConfigError(f"uncertainty = {self.uncertainty!r}; allowed: {list(UNCERTAINTY_CASES)}")
-        if self.batch_size < 1:
+            raise ConfigError(f"uncertainty = {show(self.uncertainty)}; allowed: "
+                              f"{list(UNCERTAINTY_CASES)}")
+        if isinstance(self.batch_size, int) and not isinstance(self.batch_size, bool) \
+                and self.batch_size < 1:
             raise ConfigError(f"batch_size = {self.batch_size} must be >= 1")
-        if self.seed < 0:
+        check_int("batch_size", self.batch_size, 1, MAX_BATCH_SIZE)
+        if isinstance(self.seed, int) and not isinstance(self.seed, bool) and self.seed < 0:
             raise ConfigError(f"seed = {self.seed} must be >= 0")
+        check_int("seed", self.seed, 0, SEED_MAX)
+        if not isinstance(self.random_theta0, bool):
+            raise ConfigError(f"random_theta0 must be true or false, got {show(self.random_theta0)}")
+        check_range("trace_dt", self.trace_dt, 0.0, 1e5, lo_open=True, unit="s")
+        if not isinstance(self.initial_offsets, Mapping):
+            raise ConfigError(f"initial_offsets must be a mapping of state name -> half-width, got "
+                              f"{show(self.initial_offsets)}")
         for k, v in self.initial_offsets.items():
             if k not in STATE_NAMES:
                 raise ConfigError(f"unknown initial-state offset {k!r}; allowed: {list(STATE_NAMES)}")
-            if not (isinstance(v, (int, float)) and v >= 0 and math.isfinite(v)):
-                raise ConfigError(f"initial offset of {k!r} must be a finite number >= 0, got {v!r}")
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0
+                    and math.isfinite(v)):
+                raise ConfigError(f"initial offset of {k!r} must be a finite number >= 0, got "
+                                  f"{show(v)}")
 
 
 def draw_run(study: MonteCarloStudy, index: int, vehicle: VehicleParameters,
@@ -138,19 +178,174 @@ def _run_batch(vehicle, controller, scenario, study, indices, profile=None,
             "wall": np.array(wall)}
 
 
-def _savez(path, arrays: dict) -> None:
+def _checksum(arrays: Mapping[str, np.ndarray]) -> str:
+    """SHA-256 over the names, dtypes, shapes and bytes of a batch's arrays (not the stamp)."""
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        if name in _STAMP:
+            continue
+        a = np.ascontiguousarray(arrays[name])
+        h.update(f"{name}|{a.dtype.str}|{a.shape}|".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def _savez(path, arrays: dict, study_hash: str) -> None:
+    from fahv import __version__
+
+    stamped = dict(arrays)
+    stamped["study_hash"] = np.array(study_hash)
+    stamped["fahv_version"] = np.array(__version__)
+    stamped["checksum"] = np.array(_checksum(arrays))
     with open(path, "wb") as fh:
-        np.savez(fh, **arrays)
+        np.savez(fh, **stamped)
+
+
+def load_batch(path: str | Path, study_hash: str) -> dict[str, np.ndarray]:
+    """Read a saved batch of a study, refusing one that does not belong to it.
+
+    Parameters
+    ----------
+    path : path
+        The batch file (``batches/batch_<first>_<count>.npz``).
+    study_hash : str
+        The hash of the study being run.
+
+    Returns
+    -------
+    dict
+        The batch's arrays (``index``, ``metrics``, ``trace`` ...), without the stamp.
+
+    Raises
+    ------
+    ConfigError
+        When the file is unreadable, has no stamp, belongs to another study or another version
+        of the package, or was changed after it was written (checksum).
+    """
+    from fahv import __version__
+
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {n: data[n] for n in data.files}
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+        raise ConfigError(f"{path}: not a readable batch file ({exc}); delete it and run the "
+                          "study again to recompute its runs") from None
+    missing = [k for k in _STAMP + _RUN_ARRAYS if k not in arrays]
+    if missing:
+        raise ConfigError(f"{path}: not a batch of a fahv study (missing {missing}); delete it or "
+                          "use another output folder")
+    stamp, version = str(arrays["study_hash"]), str(arrays["fahv_version"])
+    if stamp != study_hash:
+        raise ConfigError(f"{path} belongs to another study (hash {stamp}, this study "
+                          f"{study_hash}); use another output folder, or delete the batches")
+    if version != __version__:
+        raise ConfigError(f"{path} was written by fahv {version}, this is fahv {__version__}; "
+                          "results are not mixed across versions: use another output folder")
+    if str(arrays["checksum"]) != _checksum(arrays):
+        raise ConfigError(f"{path} was changed after it was written (checksum mismatch); delete "
+                          "it to recompute its runs")
+    n = arrays["index"].shape
+    if len(n) != 1 or any(arrays[k].shape[:1] != n for k in _RUN_ARRAYS):
+        raise ConfigError(f"{path}: inconsistent batch arrays; delete it to recompute its runs")
+    return {k: v for k, v in arrays.items() if k not in _STAMP}
 
 
 def _study_hash(vehicle, controller, scenario, study, profile, requirements) -> str:
+    """Hash of everything that decides a study's results (not the number of runs or the batch
+    size: run i is the same in any study that has it)."""
     blob = json.dumps(jsonable({
         "vehicle": vehicle.as_dict(), "controller": as_controller_block(controller).describe(),
         "scenario": to_mapping(scenario), "profile": to_mapping(profile),
         "requirements": [to_mapping(r) for r in requirements.items],
-        "study": {k: v for k, v in to_mapping(study).items() if k != "n_runs"},
+        "study": {k: v for k, v in to_mapping(study).items()
+                  if k not in ("n_runs", "batch_size")},
     }), sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def _read_study_json(meta: Path) -> dict | None:
+    if not meta.exists():
+        return None
+    try:
+        old = json.loads(meta.read_bytes())
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"{meta}: unreadable study description ({exc}); the folder's study is "
+                          "unknown: use another output folder or delete this one") from None
+    if not isinstance(old, dict) or not isinstance(old.get("hash"), str):
+        raise ConfigError(f"{meta}: not a study description (no 'hash'); use another output "
+                          "folder or delete this one")
+    return old
+
+
+def _check_memory(study: MonteCarloStudy, scenario: Scenario) -> None:
+    """Refuse a study whose traces and per-run records would not fit in memory."""
+    decim = max(1, int(round(study.trace_dt / scenario.dt)))
+    samples = scenario.n_steps // decim + 2
+    need = study.n_runs * (samples * (1 + len(TRACE_CHANNELS)) * 8 * 2 + _RUN_RECORD_BYTES)
+    avail = available_memory()
+    if need > 0.5 * avail:
+        raise ConfigError(
+            f"n_runs = {study.n_runs} runs of {scenario.duration:g} s (traces every "
+            f"{study.trace_dt:g} s) need about {_gib(need)} of memory for their records and "
+            f"traces, more than half of the {_gib(avail)} available; run fewer runs per study")
+
+
+def _connect(scheduler, timeout: float = 3.0):
+    """A Dask client for an address (checked to be reachable within ``timeout`` s) or as given."""
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise ConfigError("--scheduler needs dask.distributed (pip install 'dask[distributed]')"
+                          ) from None
+    if isinstance(scheduler, Client):
+        return scheduler, False
+    if not isinstance(scheduler, str) or not scheduler.strip():
+        raise ConfigError(f"scheduler must be an address like tcp://host:8786, got "
+                          f"{show(scheduler)}")
+    address = scheduler.strip()
+    scheme, _, rest = address.rpartition("://")
+    if scheme in ("", "tcp", "tls"):
+        host, _, port = rest.rpartition(":")
+        host = host.strip("[]")
+        if not host or not port.isdigit() or not 0 < int(port) < 65536:
+            raise ConfigError(f"scheduler address {address!r} must be host:port, e.g. "
+                              "tcp://127.0.0.1:8786")
+        try:
+            with socket.create_connection((host, int(port)), timeout=timeout):
+                pass
+        except OSError as exc:
+            raise ConfigError(f"cannot reach the Dask scheduler at {address}: "
+                              f"{exc.strerror or exc or 'timed out'}") from None
+    try:
+        return Client(address, timeout=max(timeout, 10.0)), True
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise ConfigError(f"cannot connect to the Dask scheduler at {address}: {exc}") from None
+
+
+def _plan(missing: list[int], batch_size: int) -> list[list[int]]:
+    """Batches of at most ``batch_size`` consecutive missing run indices."""
+    batches: list[list[int]] = []
+    for i in missing:
+        if batches and batches[-1][-1] == i - 1 and len(batches[-1]) < batch_size:
+            batches[-1].append(i)
+        else:
+            batches.append([i])
+    return batches
+
+
+def _split(batch: dict) -> dict[int, dict]:
+    """Per-run rows of a batch, by run index."""
+    wall = float(batch.get("wall", np.nan)) / max(len(batch["index"]), 1)
+    out = {}
+    for k, i in enumerate(batch["index"]):
+        out[int(i)] = {**{n: batch[n][k] for n in _RUN_ARRAYS}, "wall": wall}
+    return out
+
+
+def _stack(rows: list[dict]) -> dict:
+    """Per-run rows back into one batch-shaped dict."""
+    return {n: np.stack([r[n] for r in rows]) for n in _RUN_ARRAYS}
 
 
 @dataclass
@@ -262,7 +457,7 @@ def _records(batch: dict, study: MonteCarloStudy, scenario: Scenario,
         if st != lp.STATUS_OK:
             t_stop = int(batch["steps"][k]) * scenario.dt
             what = envelope_message(int(batch["env_code"][k])) if st == lp.STATUS_ENVELOPE \
-                else "non-finite value"
+                else "non-finite value (MonteCarloResult.rerun names the quantity)"
             msg = f"stopped at t = {t_stop:.3f} s: {what}"
         checked = check_requirements(m, study.uncertainty, requirements)
         rec = {"run": int(i), "run_seed": run_seed(study.seed, int(i)), "message": msg,
@@ -325,119 +520,177 @@ def run_monte_carlo(n_runs: int = 100, *, uncertainty: str = "random30", seed: i
     -------
     MonteCarloResult
     """
+    offsets = {} if initial_offsets is None else (
+        dict(initial_offsets) if isinstance(initial_offsets, Mapping) else initial_offsets)
+    study = MonteCarloStudy(n_runs=n_runs, uncertainty=uncertainty, seed=seed,
+                            initial_offsets=offsets, random_theta0=random_theta0,
+                            trace_dt=trace_dt, batch_size=batch_size)
     vehicle, controller, scenario = resolve_inputs(vehicle, controller, scenario)
     prof = load_profile(profile if profile is not None else scenario.profile)
     prof = prof.with_overrides(scenario.profile_overrides)
     scenario = scenario.replace(profile_overrides={})
     requirements = requirements or default_requirements()
-    prepare(vehicle, controller, scenario, profile=prof, requirements=requirements)  # checks
-    study = MonteCarloStudy(n_runs=n_runs, uncertainty=uncertainty, seed=seed,
-                            initial_offsets=dict(initial_offsets or {}), random_theta0=random_theta0,
-                            trace_dt=trace_dt, batch_size=batch_size)
     ratio = study.trace_dt / scenario.dt
     if abs(ratio - round(ratio)) > 1e-9 * ratio or ratio < 1:
         raise ConfigError(f"trace_dt = {trace_dt} must be a whole multiple of dt = {scenario.dt}")
-    batches = [list(range(s, min(s + batch_size, n_runs))) for s in range(0, n_runs, batch_size)]
-    done: dict[int, dict] = {}
-    bdir = None
-    if out_dir is not None:
-        out = Path(out_dir)
-        bdir = out / "batches"
-        bdir.mkdir(parents=True, exist_ok=True)
-        h = _study_hash(vehicle, controller, scenario, study, prof, requirements)
-        meta = out / "study.json"
-        if meta.exists():
-            old = json.loads(meta.read_text())
-            if old.get("hash") != h:
-                raise ConfigError(
-                    f"{out} holds a different study (hash {old.get('hash')} != {h}); use a new "
-                    "--out folder or delete it to start again")
-        with atomic_write(meta, "w") as fh:
-            json.dump(jsonable({"hash": h, "study": to_mapping(study),
-                                 "controller": as_controller_block(controller).describe(),
-                                 "scenario": to_mapping(scenario),
-                                 "profile": to_mapping(prof),
-                                 "vehicle": vehicle.name}), fh, indent=2)
-        for k, idx in enumerate(batches):
-            f = bdir / f"batch_{idx[0]:06d}_{len(idx):04d}.npz"
-            if f.exists():
-                with np.load(f) as data:
-                    done[k] = {n: data[n] for n in data.files}
-    todo = [k for k in range(len(batches)) if k not in done]
+    if study.trace_dt > scenario.duration:
+        raise ConfigError(f"trace_dt = {trace_dt} s must be at most the duration "
+                          f"{scenario.duration} s")
+    _check_memory(study, scenario)
+    prepare(vehicle, controller, scenario, profile=prof, requirements=requirements)  # checks
+    if scheduler is not None and not (isinstance(scheduler, str) or hasattr(scheduler, "submit")):
+        raise ConfigError(f"scheduler must be an address or a dask.distributed Client, got "
+                          f"{type(scheduler).__name__}")
+    h = _study_hash(vehicle, controller, scenario, study, prof, requirements)
+    if out_dir is None:
+        return _run_study(study, vehicle, controller, scenario, prof, requirements, h, None,
+                          scheduler, progress)
+    out = Path(out_dir)
+    with folder_lock(out, "fahv montecarlo"):
+        return _run_study(study, vehicle, controller, scenario, prof, requirements, h, out,
+                          scheduler, progress)
 
+
+def _open_folder(out: Path, study: MonteCarloStudy, h: str, vehicle, controller, scenario,
+                 prof) -> dict[int, dict]:
+    """Check a study folder (under its lock) and return the runs already finished there."""
+    from fahv import __version__
+
+    bdir = out / "batches"
+    bdir.mkdir(parents=True, exist_ok=True)
+    sweep_partial(out)
+    meta = out / "study.json"
+    old = _read_study_json(meta)
+    if old is not None and old.get("hash") != h:
+        raise ConfigError(
+            f"{out} holds a different study (hash {old.get('hash')} != {h}); use a new "
+            "--out folder or delete it to start again")
+    done: dict[int, dict] = {}
+    for f in sorted(bdir.glob("batch_*.npz")):
+        for i, row in _split(load_batch(f, h)).items():
+            done.setdefault(i, row)
+    if old is None or old.get("n_runs") != study.n_runs:
+        remove_stale(out, REPORT_PATTERNS)       # the reports of another study or size
+    with atomic_write(meta, "w") as fh:
+        json.dump(jsonable({"hash": h, "n_runs": study.n_runs, "fahv_version": __version__,
+                            "study": to_mapping(study),
+                            "controller": as_controller_block(controller).describe(),
+                            "scenario": to_mapping(scenario), "profile": to_mapping(prof),
+                            "vehicle": vehicle.name}), fh, indent=2)
+    return done
+
+
+def _run_study(study, vehicle, controller, scenario, prof, requirements, h, out, scheduler,
+               progress) -> MonteCarloResult:
+    n_runs = study.n_runs
+    done = _open_folder(out, study, h, vehicle, controller, scenario, prof) if out else {}
+    bdir = out / "batches" if out is not None else None
+    missing = [i for i in range(n_runs) if i not in done]
+    todo = _plan(missing, study.batch_size)
     bar = None
+    n_done = n_runs - len(missing)
     if progress is True:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=n_runs, initial=sum(len(batches[k]) for k in done), unit="run",
-                   desc="Monte Carlo", smoothing=0.1)
+        bar = tqdm(total=n_runs, initial=n_done, unit="run", desc="Monte Carlo", smoothing=0.1)
     cb = progress if callable(progress) else None
-    n_done = sum(len(batches[k]) for k in done)
 
-    def _finish(k, res):
+    def _finish(idx, res):
         nonlocal n_done
         if bdir is not None:
-            f = bdir / f"batch_{batches[k][0]:06d}_{len(batches[k]):04d}.npz"
-            atomic_write_via(f, lambda tmp: _savez(tmp, res))
-        done[k] = res
-        n_done += len(batches[k])
+            f = bdir / f"batch_{idx[0]:06d}_{len(idx):04d}.npz"
+            atomic_write_via(f, lambda tmp: _savez(tmp, res, h))
+        done.update(_split(res))
+        n_done += len(idx)
         if bar is not None:
-            bar.update(len(batches[k]))
+            bar.update(len(idx))
         if cb is not None:
             cb(n_done, n_runs)
 
     t0 = time.perf_counter()
     try:
-        if scheduler is None:
-            for k in todo:
-                _finish(k, _run_batch(vehicle, controller, scenario, study, batches[k], prof,
-                                      requirements))
+        if not todo:
+            pass
+        elif scheduler is None:
+            for idx in todo:
+                _finish(idx, _run_batch(vehicle, controller, scenario, study, idx, prof,
+                                        requirements))
         else:
-            from dask.distributed import Client, as_completed
+            from dask.distributed import as_completed
 
-            client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+            client, own = _connect(scheduler)
+            futs = {}
             try:
-                futs = {client.submit(_run_batch, vehicle, controller, scenario, study, batches[k],
-                                      prof, requirements, pure=False, key=f"fahv-mc-{k}-{time.time_ns()}"): k
-                        for k in todo}
+                futs = {client.submit(_run_batch, vehicle, controller, scenario, study, idx,
+                                      prof, requirements, pure=False,
+                                      key=f"fahv-mc-{idx[0]}-{time.time_ns()}"): k
+                        for k, idx in enumerate(todo)}
                 for fut in as_completed(futs):
-                    _finish(futs[fut], fut.result())
+                    _finish(todo[futs[fut]], fut.result())
             finally:
-                if client is not scheduler:
+                for fut in futs:
+                    fut.cancel()
+                if own:
                     client.close()
     finally:
         if bar is not None:
             bar.close()
     wall = time.perf_counter() - t0
 
-    runs: list[dict] = []
-    traces = {n: [] for n in TRACE_CHANNELS}
-    trace_t = None
-    for k in range(len(batches)):
-        res = done[k]
-        runs += _records(res, study, scenario, requirements)
-        for j, n in enumerate(TRACE_CHANNELS):
-            traces[n].append(res["trace"][:, :, j])
-        if trace_t is None:
-            rows = res["trace_t"]
-            trace_t = rows[np.argmax(np.isfinite(rows).sum(axis=1))]
-    traces = {n: np.concatenate(v, axis=0) for n, v in traces.items()}
+    rows = [done[i] for i in range(n_runs)]
+    res = _stack(rows)
+    runs = _records(res, study, scenario, requirements)
+    traces = {n: res["trace"][:, :, j] for j, n in enumerate(TRACE_CHANNELS)}
+    counts = np.isfinite(res["trace_t"]).sum(axis=1)
+    trace_t = res["trace_t"][int(np.argmax(counts))]
     return MonteCarloResult(runs=runs, trace_t=trace_t, traces=traces, study=study,
                             vehicle=vehicle, controller=controller, scenario=scenario,
                             profile=prof, requirements=requirements, wall_time=wall,
-                            compute_time=float(sum(float(done[k].get("wall", np.nan))
-                                                   for k in range(len(batches)))),
-                            out_dir=Path(out_dir) if out_dir else None)
+                            compute_time=float(sum(float(r["wall"]) for r in rows)),
+                            out_dir=out)
 
 
 def write_report(result: MonteCarloResult, out_dir: str | Path, *, worst_history: bool = True
                  ) -> list[Path]:
-    """Per-run table (Parquet, CSV), summary (JSON, Markdown) and figures of a study."""
+    """Per-run table (Parquet, CSV), summary (JSON, Markdown), figures and manifest of a study.
+
+    The previous report's files are removed first (a figure the new report does not draw does
+    not survive from an older one), every file is written atomically, and ``manifest.json``
+    (every file of the folder's study with its size and checksum) is written last.
+
+    Parameters
+    ----------
+    result : MonteCarloResult
+        The study.
+    out_dir : path
+        The study folder (locked while the report is written).
+    worst_history : bool
+        Re-simulate the worst run and draw its time histories.
+
+    Returns
+    -------
+    list of Path
+        The report files.
+    """
+    out = Path(out_dir)
+    with folder_lock(out, "fahv montecarlo report"):
+        sweep_partial(out, recursive=False)
+        remove_stale(out, REPORT_PATTERNS)
+        files = _write_report(result, out, worst_history)
+        study = [out / "study.json"] if (out / "study.json").exists() else []
+        batches = sorted((out / "batches").glob("batch_*.npz")) \
+            if result.out_dir is not None and Path(result.out_dir).resolve() == out.resolve() \
+            else []
+        write_manifest(out, study + batches + files, written_by="fahv montecarlo",
+                       n_runs=len(result.runs), seed=result.study.seed,
+                       uncertainty=result.study.uncertainty)
+    return files
+
+
+def _write_report(result: MonteCarloResult, out: Path, worst_history: bool) -> list[Path]:
     from fahv.plots import (figure_error_envelope, figure_histograms, figure_states,
                             figure_tracking, save_figure)
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     files: list[Path] = []
     df = result.to_dataframe()
     df_out = df.copy()
@@ -460,11 +713,11 @@ def write_report(result: MonteCarloResult, out_dir: str | Path, *, worst_history
         json.dump(jsonable(summ), fh, indent=2)
     lines = [f"# Monte Carlo study: {len(df)} runs, uncertainty {result.study.uncertainty}, "
              f"seed {result.study.seed}", "",
-             f"Controller `{md_escape(result.controller.name)}`, scenario "
-             f"`{md_escape(result.scenario.name)}`, realism profile `{md_escape(summ['profile'])}`. "
+             f"Controller {md_code(result.controller.name)}, scenario "
+             f"{md_code(result.scenario.name)}, realism profile {md_code(summ['profile'])}. "
              "Model data: public curve fit with **substitute** canard and flexible-coupling "
              "coefficients.", "",
-             f"- success rate (every requirement of `{md_escape(summ['requirements'])}` met): "
+             f"- success rate (every requirement of {md_code(summ['requirements'])} met): "
              f"{100 * summ['success_rate']:.1f} %",
              f"- completed inside the envelope: {100 * summ['completed_rate']:.1f} %",
              f"- runs with net direct lift CL_de + k_ec CL_dc > 0: "
@@ -475,7 +728,7 @@ def write_report(result: MonteCarloResult, out_dir: str | Path, *, worst_history
              "Angles in the table below are in degrees (rad in summary.json).", ""]
     if summ["failed_requirements"]:
         lines += ["Requirements missed (runs): " + ", ".join(
-            f"{k}: {v}" for k, v in summ["failed_requirements"].items()), ""]
+            f"{md_code(k)}: {v}" for k, v in summ["failed_requirements"].items()), ""]
     lines += ["| measure | min | 5 % | 50 % | 95 % | max |", "|---|---|---|---|---|---|"]
     angles = ("alpha", "gamma", "delta_e", "q_")
     for name, p in summ["percentiles"].items():
