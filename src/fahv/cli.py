@@ -1,12 +1,23 @@
 """The ``fahv`` command line.
 
-Each command is a thin function here that calls library code and turns the library's own errors
-into a one-line message and exit code 2 (:func:`_fail`). Add further commands (``reproduce``,
-``simulate``, ``montecarlo``) with ``@app.command()`` in the same way.
+Each command is a thin function here that calls library code. Every user or environment error
+(a bad file, option or value, an output folder that is a file or not writable, a full disk, not
+enough memory, an unreachable Dask scheduler) becomes a one-line message on stderr and exit code 2
+(:data:`EXIT_USER_ERROR`), the same for errors of the option parser when run as ``fahv``
+(:func:`run`); a lost vehicle in ``simulate`` exits with 1 (:data:`EXIT_LOST`); Ctrl-C exits
+with 130 (:data:`EXIT_INTERRUPTED`) and keeps what was finished. Inputs are checked, and the
+output folder is checked writable, before anything is computed. Add further commands with
+``@app.command()`` in the same way: the body inside ``with _user_errors():``.
 """
 
 from __future__ import annotations
 
+import contextlib
+import math
+import os
+import sys
+import tempfile
+import warnings
 from pathlib import Path
 from typing import Optional
 
@@ -22,18 +33,113 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
-#: Exit code of a handled user error (bad file, unknown option value, no trim).
+#: Exit code of a handled user or environment error (bad file or option, no trim, disk full).
 EXIT_USER_ERROR = 2
+#: Exit code of ``simulate`` when the vehicle was lost (left the envelope or went non-finite).
+EXIT_LOST = 1
+#: Exit code after Ctrl-C (finished runs are kept).
+EXIT_INTERRUPTED = 130
 
 _out = Console()
 _err = Console(stderr=True)
 
 
-def _fail(exc: BaseException) -> None:
+def _line(text) -> str:
+    return " ".join(str(text).split())
+
+
+def _fail(exc: BaseException | str) -> None:
     """Print a one-line error and exit with :data:`EXIT_USER_ERROR` (no traceback)."""
-    msg = " ".join(str(exc).split())
-    _err.print(f"error: {msg}", markup=False, highlight=False, soft_wrap=True)
+    _err.print(f"error: {_line(exc)}", markup=False, highlight=False, soft_wrap=True)
     raise typer.Exit(code=EXIT_USER_ERROR)
+
+
+def _os_error_text(exc: OSError) -> str:
+    reason = exc.strerror or _line(exc) or type(exc).__name__
+    if exc.filename:
+        return f"cannot access {exc.filename}: {reason}"
+    return f"input/output error: {reason}"
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    _err.print(f"warning: {_line(message)}", markup=False, highlight=False, soft_wrap=True)
+
+
+@contextlib.contextmanager
+def _user_errors(interrupted: str = "nothing was saved"):
+    """Turn the library's input errors and the environment's errors into one line, exit code 2.
+
+    Parameters
+    ----------
+    interrupted : str
+        What Ctrl-C leaves behind, for its message.
+    """
+    from fahv.config import ConfigError, ConfigWarning
+    from fahv.vehicle.trim import TrimError
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", ConfigWarning)
+        warnings.showwarning = _show_warning
+        try:
+            yield
+        except typer.Exit:
+            raise
+        except KeyboardInterrupt:
+            _err.print(f"interrupted: {interrupted}", markup=False, highlight=False,
+                       soft_wrap=True)
+            raise typer.Exit(code=EXIT_INTERRUPTED) from None
+        except (ConfigError, TrimError) as exc:
+            _fail(exc)
+        except MemoryError:
+            _fail("not enough memory: shorten the duration, raise output_dt or run fewer runs")
+        except OSError as exc:
+            _fail(_os_error_text(exc))
+        except ValueError as exc:
+            _fail(exc)
+
+
+def _option(name: str, exc: BaseException) -> "Exception":
+    from fahv.config import ConfigError
+
+    return ConfigError(f"{name}: {exc}")
+
+
+def _check_int_option(name: str, value: int, lo: int, hi: int) -> None:
+    from fahv.config import ConfigError
+
+    if not lo <= value <= hi:
+        raise ConfigError(f"{name} {value} is outside the allowed range [{lo}, {hi}]")
+
+
+def _scenario_with(sc, **changes):
+    """``sc.replace`` with the options that are given, errors naming the option."""
+    from fahv.config import ConfigError
+
+    for key, value in changes.items():
+        if value is None:
+            continue
+        try:
+            sc = sc.replace(**{key: value})
+        except ConfigError as exc:
+            raise _option(f"--{key}", exc) from None
+    return sc
+
+
+def _check_file_target(path: Path, option: str) -> None:
+    """A file option (``--json``): its folder exists and is writable, and it is no folder."""
+    from fahv.config import ConfigError
+
+    if path.is_dir():
+        raise ConfigError(f"cannot write {option} {path}: it is a folder")
+    parent = path.parent
+    if not parent.is_dir():
+        raise ConfigError(f"cannot write {path}: the folder {parent} does not exist")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".fahv-probe.", suffix=".part", dir=parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ConfigError(f"cannot write {path}: {exc.strerror or exc}") from None
 
 
 @app.callback()
@@ -55,14 +161,17 @@ def trim(
         None, "--json", help="Also write the trim and the poles to this JSON file."),
 ) -> None:
     """Level trim at V, h and the open-loop poles there."""
-    from fahv.vehicle.parameters import ParameterError
     from fahv.vehicle.report import render_trim_report, trim_report, write_json
-    from fahv.vehicle.trim import TrimError
 
-    try:
-        rep = trim_report(V, h, params, uncertainty=uncertainty, seed=seed)
-    except (ParameterError, TrimError) as exc:
-        _fail(exc)
+    with _user_errors():
+        if json_path is not None:
+            _check_file_target(json_path, "--json")
+        try:
+            rep = trim_report(V, h, params, uncertainty=uncertainty, seed=seed)
+        except ValueError as exc:
+            if "'seed'" in str(exc):
+                raise _option("--seed", exc) from None
+            raise
     render_trim_report(rep, _out)
     if json_path is not None:
         try:
@@ -79,14 +188,6 @@ _PROFILE_HELP = ("Realism profile: 'ideal' (the paper's loop), 'realistic' (samp
                  "noisy sensors, actuator dynamics) or a TOML file; default: the scenario's.")
 
 
-def _user_errors():
-    from fahv.config import ConfigError
-    from fahv.vehicle.parameters import ParameterError
-    from fahv.vehicle.trim import TrimError
-
-    return (ConfigError, ParameterError, TrimError, ValueError)
-
-
 @app.command()
 def reproduce(
     out: Path = typer.Option(Path("results/paper"), "--out", help="Output folder."),
@@ -101,25 +202,25 @@ def reproduce(
     profile: Optional[str] = typer.Option(None, "--profile", help=_PROFILE_HELP),
 ) -> None:
     """Reproduce the paper's simulation study: Fig. 3, Fig. 4, metrics table and report."""
-    from fahv.reproduce import reproduce_paper
+    from fahv.reproduce import check_presets, reproduce_paper
+    from fahv.sim.results import check_formats
     from fahv.sim.scenario import paper_scenario
     from fahv.vehicle.parameters import load_parameters
 
-    from fahv.sim.results import check_formats
-
-    try:
-        check_formats(fmt)
+    with _user_errors(f"the runs finished so far are kept in {out / 'runs'}"):
+        try:
+            check_formats(fmt)
+            check_presets(preset)
+        except ValueError as exc:
+            raise _option("--format" if "format" in str(exc) else "--preset", exc) from None
         vehicle = load_parameters(params) if params else None
-        sc = paper_scenario(duration=duration) if duration else paper_scenario()
+        sc = _scenario_with(paper_scenario(), duration=duration)
         _out.print(f"fahv reproduce -> {out}  (model data: public curve fit with SUBSTITUTE canard "
                    "and flexible-coupling coefficients)", markup=False, highlight=False,
                    soft_wrap=True)
         res = reproduce_paper(out, presets=preset, vehicle=vehicle, scenario=sc, formats=fmt,
-                              profile=profile, progress=lambda line: _out.print(line, markup=False,
-                                                               highlight=False,
-                                                               soft_wrap=True))
-    except _user_errors() as exc:
-        _fail(exc)
+                              profile=profile, progress=lambda line: _out.print(
+                                  line, markup=False, highlight=False, soft_wrap=True))
     n_ok = sum(all(b["ok"] for b in r["requirements"]) for r in res["records"])
     _out.print(f"{n_ok}/{len(res['records'])} runs met every requirement; report: "
                f"{out / 'report.md'}", markup=False, highlight=False)
@@ -142,24 +243,25 @@ def simulate(
     """Run one closed-loop simulation and print its measures and requirement results."""
     from rich.table import Table
 
-    from fahv.sim.run import simulate as _simulate
+    from fahv.sim.requirements import check_requirements
+    from fahv.sim.results import check_formats, check_output_folder
+    from fahv.sim.run import prepare, run_prepared
     from fahv.sim.scenario import load_scenario
     from fahv.vehicle.parameters import load_parameters
 
-    from fahv.sim.results import check_formats
-
-    try:
-        check_formats(fmt)
-        sc = load_scenario(scenario)
-        changes = {k: v for k, v in (("uncertainty", uncertainty), ("seed", seed),
-                                     ("duration", duration)) if v is not None}
-        sc = sc.replace(**changes) if changes else sc
+    with _user_errors():
+        try:
+            check_formats(fmt)
+        except ValueError as exc:
+            raise _option("--format", exc) from None
+        sc = _scenario_with(load_scenario(scenario), uncertainty=uncertainty, seed=seed,
+                            duration=duration)
         vehicle = load_parameters(params) if params else None
-        r = _simulate(vehicle, controller, sc, profile=profile)
+        run = prepare(vehicle, controller, sc, profile=profile)
+        if out is not None:
+            check_output_folder(out, what="--out")
+        r = run_prepared(run)
         written = r.save(out, formats=fmt) if out else {}
-    except _user_errors() as exc:
-        _fail(exc)
-    from fahv.sim.requirements import check_requirements
 
     table = Table(title=f"{r.config['controller']['name']} / {sc.uncertainty} / profile "
                         f"{r.config['profile']['name']}: {r.status}")
@@ -180,7 +282,7 @@ def simulate(
     for kind, p in written.items():
         _out.print(f"wrote {p}", markup=False, highlight=False)
     if not r.completed:
-        raise typer.Exit(code=1)
+        raise typer.Exit(code=EXIT_LOST)
 
 
 @app.command()
@@ -206,33 +308,50 @@ def montecarlo(
     profile: Optional[str] = typer.Option(None, "--profile", help=_PROFILE_HELP),
 ) -> None:
     """Monte Carlo robustness study over seeded coefficient draws (resumable, Dask optional)."""
+    from fahv.config import ConfigError
     from fahv.control.settings import load_controller
-    from fahv.sim.montecarlo import run_monte_carlo, write_report
-    from fahv.sim.scenario import load_scenario
+    from fahv.sim.montecarlo import (MAX_BATCH_SIZE, MAX_RUNS, check_scheduler, run_monte_carlo,
+                                     write_report)
+    from fahv.sim.results import check_output_folder
+    from fahv.sim.scenario import SEED_MAX, load_scenario
+    from fahv.vehicle.eom import STATE_NAMES
     from fahv.vehicle.parameters import load_parameters
+    from fahv.vehicle.uncertainty import UNCERTAINTY_CASES
 
-    try:
+    with _user_errors(f"the finished batches are kept in {out / 'batches'}; run the same "
+                      "command again to continue"):
+        _check_int_option("--runs", runs, 1, MAX_RUNS)
+        _check_int_option("--seed", seed, 0, SEED_MAX)
+        _check_int_option("--batch-size", batch_size, 1, MAX_BATCH_SIZE)
+        if uncertainty not in UNCERTAINTY_CASES:
+            raise ConfigError(f"--uncertainty {uncertainty!r}; allowed: {list(UNCERTAINTY_CASES)}")
         offsets = {}
         for item in offset:
             if "=" not in item:
-                raise ValueError(f"--offset {item!r} must be NAME=VALUE, e.g. V=20")
-            k, v = item.split("=", 1)
+                raise ConfigError(f"--offset {item!r} must be NAME=VALUE, e.g. V=20")
+            k, v = (x.strip() for x in item.split("=", 1))
+            if k not in STATE_NAMES:
+                raise ConfigError(f"--offset {item!r}: unknown state {k!r}; allowed: "
+                                  f"{list(STATE_NAMES)}")
             try:
-                offsets[k.strip()] = float(v)
+                offsets[k] = float(v)
             except ValueError:
-                raise ValueError(f"--offset {item!r}: {v!r} is not a number") from None
-        sc = load_scenario(scenario)
-        if duration is not None:
-            sc = sc.replace(duration=duration)
-        res = run_monte_carlo(runs, uncertainty=uncertainty, seed=seed,
-                              vehicle=load_parameters(params) if params else None,
-                              controller=load_controller(controller), scenario=sc,
-                              profile=profile, initial_offsets=offsets,
-                              random_theta0=random_theta0,
-                              batch_size=batch_size, out_dir=out, scheduler=scheduler)
+                raise ConfigError(f"--offset {item!r}: {v!r} is not a number") from None
+            if not (math.isfinite(offsets[k]) and offsets[k] >= 0):
+                raise ConfigError(f"--offset {item!r}: the half-width must be a finite number "
+                                  ">= 0")
+        if scheduler is not None:
+            check_scheduler(scheduler)
+        sc = _scenario_with(load_scenario(scenario), duration=duration)
+        kw = dict(uncertainty=uncertainty, seed=seed,
+                  vehicle=load_parameters(params) if params else None,
+                  controller=load_controller(controller), scenario=sc, profile=profile,
+                  initial_offsets=offsets, random_theta0=random_theta0, batch_size=batch_size,
+                  out_dir=out, scheduler=scheduler)
+        run_monte_carlo(runs, dry_run=True, **kw)          # every input checked first
+        check_output_folder(out, what="--out")
+        res = run_monte_carlo(runs, **kw)
         write_report(res, out, worst_history=not no_worst)
-    except _user_errors() as exc:
-        _fail(exc)
     s = res.summary()
     _out.print(f"{runs} runs: success rate {100 * s['success_rate']:.1f} %, completed "
                f"{100 * s['completed_rate']:.1f} %, worst run {res.worst_run()}; "
@@ -250,23 +369,69 @@ def realism(
     """Realism study: each realism element alone and the whole 'realistic' profile, per preset and
     case of the paper scenario, against the requirements."""
     from fahv.realism import realism_study
+    from fahv.reproduce import check_presets
     from fahv.sim.scenario import paper_scenario
 
-    try:
-        sc = paper_scenario(duration=duration) if duration else paper_scenario()
+    with _user_errors():
+        try:
+            check_presets(preset)
+        except ValueError as exc:
+            raise _option("--preset", exc) from None
+        sc = _scenario_with(paper_scenario(), duration=duration)
         res = realism_study(out, presets=preset, scenario=sc,
                             progress=lambda line: _out.print(line, markup=False,
                                                              highlight=False, soft_wrap=True))
-    except _user_errors() as exc:
-        _fail(exc)
     n_ok = sum(r["met"] for r in res["records"])
     _out.print(f"{n_ok}/{len(res['records'])} runs met every requirement; report: "
                f"{out / 'realism.md'}", markup=False, highlight=False)
 
 
+def run(argv: list[str] | None = None) -> int:
+    """Run the command line on ``argv`` (default: the process arguments); return the exit code.
+
+    Errors of the option parser (an unknown option, a value that is not a number) are reported
+    on one line with exit code 2, like every other user error.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after ``fahv``.
+
+    Returns
+    -------
+    int
+        The exit code.
+    """
+    try:  # typer >= 0.20 vendors click
+        from typer._click import exceptions as ce
+    except ImportError:  # pragma: no cover - older typer on click
+        from click import exceptions as ce
+
+    no_args = getattr(ce, "NoArgsIsHelpError", ())
+    try:
+        rv = app(args=argv, prog_name="fahv", standalone_mode=False)
+    except no_args as exc:
+        _out.print(exc.ctx.get_help(), markup=False, highlight=False)
+        return EXIT_USER_ERROR
+    except ce.UsageError as exc:
+        where = f" (fahv {exc.ctx.info_name} --help)" if exc.ctx is not None and \
+            exc.ctx.info_name != "fahv" else " (fahv --help)"
+        _err.print(f"error: {_line(exc.format_message())}{where}", markup=False,
+                   highlight=False, soft_wrap=True)
+        return exc.exit_code
+    except ce.ClickException as exc:
+        _err.print(f"error: {_line(exc.format_message())}", markup=False, highlight=False,
+                   soft_wrap=True)
+        return exc.exit_code
+    except ce.Abort:
+        _err.print("interrupted", markup=False, highlight=False)
+        return EXIT_INTERRUPTED
+    return rv if isinstance(rv, int) else 0
+
+
 def main() -> None:
     """Entry point of the ``fahv`` console script."""
-    app()
+    sys.exit(run())
 
 
 if __name__ == "__main__":  # pragma: no cover

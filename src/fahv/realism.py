@@ -21,7 +21,8 @@ from fahv.reproduce import PROVENANCE_TEXT, STUDY_CASES
 from fahv.sim.profiles import profile_preset
 from fahv.sim.requirements import (Requirements, all_met, check_requirements, default_requirements,
                                    failed_names)
-from fahv.sim.results import atomic_write, jsonable, md_escape
+from fahv.sim.results import (atomic_write, check_output_folder, folder_lock, jsonable, md_code,
+                              md_escape, remove_stale, sweep_partial, write_manifest)
 from fahv.sim.run import simulate
 from fahv.sim.scenario import Scenario, paper_scenario
 
@@ -86,8 +87,14 @@ def realism_study(out_dir: str | Path = "results/realism", *,
     dict
         ``records`` (one per element, preset and case) and ``files`` written.
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = check_output_folder(out_dir, what="output folder")
+    with folder_lock(out, "fahv realism"):
+        sweep_partial(out, recursive=False)
+        remove_stale(out, ("realism.md", "realism.csv", "realism.json"), owner="fahv realism")
+        return _study(out, presets, cases, scenario, requirements, progress)
+
+
+def _study(out, presets, cases, scenario, requirements, progress) -> dict:
     base = scenario or paper_scenario()
     requirements = requirements or default_requirements()
     records = []
@@ -127,18 +134,18 @@ def _fmt(v) -> str:
 
 def _outcome(rec) -> str:
     if rec["status"] != "completed":
-        return f"**lost**: {rec['message'].split(';')[0]}"
+        return f"**lost**: {md_escape(rec['message'].split(';')[0])}"
     if rec["met"]:
         return "every requirement met"
-    return "misses " + ", ".join(f"`{n}`" for n in rec["failed"])
+    return "misses " + ", ".join(md_code(n) for n in rec["failed"])
 
 
 def _write(out: Path, records, scenario, requirements, wall) -> list[Path]:
     header = ["element", "preset", "case", "status"] + [c[0] for c in _COLUMNS] + ["outcome"]
     lines = ["# Realism study: the paper scenario through sensors, sampling, actuators and gusts",
              "", PROVENANCE_TEXT, "",
-             f"Scenario `{md_escape(scenario.name)}` ({scenario.duration} s), requirements "
-             f"`{md_escape(requirements.name)}` (docs/requirements.md). Each element changes one "
+             f"Scenario {md_code(scenario.name)} ({scenario.duration} s), requirements "
+             f"{md_code(requirements.name)} (docs/requirements.md). Each element changes one "
              "part of the ideal loop; `realistic` is the whole shipped profile "
              "(docs/realism.md).", "",
              "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
@@ -162,4 +169,5 @@ def _write(out: Path, records, scenario, requirements, wall) -> list[Path]:
         fh.write(buf.getvalue())
     with atomic_write(files[2], "w") as fh:
         json.dump(jsonable({"records": records, "provenance": PROVENANCE_TEXT}), fh, indent=2)
+    write_manifest(out, files, written_by="fahv realism")
     return files

@@ -3,6 +3,11 @@
 Runs the paper scenario for the uncertainty cases nominal, plus30 and minus30 with each controller
 preset, writes the paper's Fig. 3 and Fig. 4 (PNG and PDF), a metrics table (Markdown and CSV),
 the time histories and a short report that states where the model data come from.
+
+Every input (presets, cases, formats, scenario, profile) is checked before the first run, and the
+output folder is locked, checked writable and cleared of the files of an earlier reproduction
+(figures, tables, runs; other files are left alone) before anything is computed; the manifest
+``manifest.json`` is written last.
 """
 
 from __future__ import annotations
@@ -13,15 +18,20 @@ import time
 from pathlib import Path
 from typing import Callable, Sequence
 
+from fahv.config import ConfigError
 from fahv.control.settings import controller_preset
 from fahv.sim.profiles import RealismProfile, load_profile
 from fahv.sim.requirements import Requirements, all_met, check_requirements, default_requirements
-from fahv.sim.results import atomic_write, jsonable, md_escape
-from fahv.sim.run import simulate
+from fahv.sim.results import (RESULT_FORMATS, atomic_write, check_formats, check_output_folder,
+                              folder_lock, jsonable, md_code, md_escape, remove_stale,
+                              sweep_partial, write_manifest)
+from fahv.sim.run import prepare, run_prepared
+from fahv.vehicle.uncertainty import UNCERTAINTY_CASES
 from fahv.sim.scenario import Scenario, paper_scenario
 from fahv.vehicle.parameters import VehicleParameters, default_parameters
 
-__all__ = ["reproduce_paper", "STUDY_CASES", "metrics_table_rows", "PROVENANCE_TEXT"]
+__all__ = ["reproduce_paper", "STUDY_CASES", "metrics_table_rows", "PROVENANCE_TEXT",
+           "stale_patterns", "check_presets"]
 
 STUDY_CASES = ("nominal", "plus30", "minus30")
 STUDY_PRESETS = ("default", "full-scaled", "paper", "nominal-backstepping")
@@ -56,9 +66,44 @@ _TABLE_COLUMNS = [
 ]
 
 
+def stale_patterns() -> tuple[str, ...]:
+    """The files a reproduction writes (glob patterns): removed when a new one starts."""
+    runs = tuple(f"runs/*_{case}.{ext}" for case in UNCERTAINTY_CASES
+                 for ext in (*RESULT_FORMATS, "json"))
+    return ("fig3.png", "fig3.pdf", "fig4.png", "fig4.pdf", "fig3_*.png", "fig3_*.pdf",
+            "fig4_*.png", "fig4_*.pdf", "metrics.csv", "metrics.md", "report.md",
+            "summary.json") + runs
+
+
+def check_presets(presets: Sequence[str]) -> list:
+    """The settings of each preset, in order; every name checked before any run.
+
+    Parameters
+    ----------
+    presets : sequence of str
+        Controller preset names.
+
+    Raises
+    ------
+    ConfigError
+        For an empty list, a repeated name or an unknown preset (naming it and the presets).
+    """
+    if isinstance(presets, str):
+        presets = [presets]
+    presets = list(presets)
+    if not presets:
+        raise ConfigError("--preset: give at least one controller preset")
+    seen = set()
+    for p in presets:
+        if p in seen:
+            raise ConfigError(f"--preset {p!r} is given twice; give each preset once")
+        seen.add(p)
+    return [controller_preset(p) for p in presets]
+
+
 def _fmt(v) -> str:
     if isinstance(v, str):
-        return v
+        return md_escape(v)
     if isinstance(v, bool):
         return "yes" if v else "no"
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
@@ -134,27 +179,48 @@ def reproduce_paper(out_dir: str | Path = "results/paper", *, presets: Sequence[
     dict
         ``records`` (per run: preset, case, metrics, requirements, message) and ``files``.
     """
-    from fahv.plots import figure_states, figure_tracking, save_figure
-    import csv
-    import io
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    controllers = check_presets(presets)
+    presets = list(presets) if not isinstance(presets, str) else [presets]
+    cases = [cases] if isinstance(cases, str) else list(cases)
+    if not cases:
+        raise ConfigError("cases: give at least one uncertainty case")
+    for case in cases:
+        if case not in UNCERTAINTY_CASES:
+            raise ConfigError(f"unknown uncertainty case {case!r}; allowed: "
+                              f"{list(UNCERTAINTY_CASES)}")
+    if len(set(cases)) != len(cases):
+        raise ConfigError(f"cases {cases}: each case once")
+    formats = check_formats(formats)
     vehicle = vehicle or default_parameters()
     base = scenario or paper_scenario()
     prof = load_profile(profile if profile is not None else base.profile)
     prof = prof.with_overrides(base.profile_overrides)
     base = base.replace(profile_overrides={})
     requirements = requirements or default_requirements()
+    # every run prepared (checked) before the first is computed or anything is written
+    prepared = [[prepare(vehicle, ctrl, base.replace(uncertainty=case), profile=prof,
+                         requirements=requirements) for case in cases] for ctrl in controllers]
+    out = check_output_folder(out_dir, what="output folder")
+    with folder_lock(out, "fahv reproduce"):
+        sweep_partial(out)
+        remove_stale(out, stale_patterns(), owner="fahv reproduce")
+        return _reproduce(out, presets, cases, prepared, vehicle, base, formats, prof,
+                          requirements, progress)
+
+
+def _reproduce(out, presets, cases, prepared, vehicle, base, formats, prof, requirements,
+               progress) -> dict:
+    from fahv.plots import figure_states, figure_tracking, save_figure
+    import csv
+    import io
+
     records = []
     files: list[Path] = []
     t_start = time.perf_counter()
-    for preset in presets:
-        ctrl = controller_preset(preset)
+    for preset, runs in zip(presets, prepared):
         results = {}
-        for case in cases:
-            sc = base.replace(uncertainty=case)
-            r = simulate(vehicle, ctrl, sc, profile=prof, requirements=requirements)
+        for case, run in zip(cases, runs):
+            r = run_prepared(run)
             results[case] = r
             checked = check_requirements(r.metrics, case, requirements)
             rec = {"preset": preset, "case": case, "profile": prof.name, "metrics": r.metrics,
@@ -192,6 +258,8 @@ def reproduce_paper(out_dir: str | Path = "results/paper", *, presets: Sequence[
     with atomic_write(out / "summary.json", "w") as fh:
         json.dump(jsonable({"records": records, "provenance": PROVENANCE_TEXT}), fh, indent=2)
     files += [out / "report.md", out / "summary.json"]
+    write_manifest(out, files, written_by="fahv reproduce", presets=list(presets),
+                   cases=list(cases))
     return {"records": records, "files": files}
 
 
@@ -252,7 +320,7 @@ def _report_text(records, md_table, vehicle, scenario, presets, wall, profile,
         "",
         PROVENANCE_TEXT,
         "",
-        f"Parameter set: `{vehicle.name}` from `{vehicle.source}`.",
+        f"Parameter set: {md_code(vehicle.name)} from {md_code(vehicle.source)}.",
         "",
         "## Scenario",
         "",
@@ -262,7 +330,7 @@ def _report_text(records, md_table, vehicle, scenario, presets, wall, profile,
         f"RK4 step {scenario.dt} s; uncertainty cases: 0 % and +/-30 % in every T, D, L, M "
         "coefficient (the controller uses the nominal values).",
         "",
-        f"Realism profile `{md_escape(profile.name)}`"
+        f"Realism profile {md_code(profile.name)}"
         + (" (the paper's loop: exact continuous measurements, continuous controller, instant "
            "actuators)." if profile.is_ideal else f": {md_escape(profile.description)}."),
         "",
@@ -270,7 +338,7 @@ def _report_text(records, md_table, vehicle, scenario, presets, wall, profile,
         "",
         md_table,
         "",
-        f"## Requirements per run (`{md_escape(requirements.name)}`, docs/requirements.md)",
+        f"## Requirements per run ({md_code(requirements.name)}, docs/requirements.md)",
         "",
     ]
     for rec in records:
@@ -281,20 +349,21 @@ def _report_text(records, md_table, vehicle, scenario, presets, wall, profile,
             lines.append(head + f"the vehicle was lost ({m['status']}), so no requirement holds; "
                          f"before the stop max |e_h| = {_fmt(m['max_abs_e_h'])} ft and max |e_V| = "
                          f"{_fmt(m['max_abs_e_V'])} ft/s.")
-            lines.append(f"  - when: {rec['message']}")
-            lines.append(f"  - why (evidence): {rec['evidence']}")
+            lines.append(f"  - when: {md_escape(rec['message'])}")
+            lines.append(f"  - why (evidence): {md_escape(rec['evidence'])}")
         elif not bad:
             lines.append(head + "every requirement met.")
         else:
             lines.append(head + "not met: " + "; ".join(
-                f"`{b['name']}` = {_fmt(b['value'])} {b['unit']} ({b['kind']} {_fmt(b['limit'])})"
+                f"{md_code(b['name'])} = {_fmt(b['value'])} {md_escape(b['unit'])} ({b['kind']} "
+                f"{_fmt(b['limit'])})"
                 for b in bad))
     lines += _baseline_comparison(records)
     lines += [
         "",
         "## Figures",
         "",
-        f"`fig3.png`/`fig3.pdf` and `fig4.png`/`fig4.pdf`: preset `{presets[0]}`; the other presets "
+        f"`fig3.png`/`fig3.pdf` and `fig4.png`/`fig4.pdf`: preset {md_code(presets[0])}; the other presets "
         "as `fig3_<preset>` and `fig4_<preset>`. Time histories: `runs/<preset>_<case>.*` with a "
         "JSON summary of each run (full configuration included).",
         "",

@@ -28,7 +28,7 @@ def test_simulate_stopped_run_exits_1_with_diagnostic():
 def test_simulate_bad_input_one_line_error():
     res = runner.invoke(app, ["simulate", "--uncertainty", "plus40"])
     assert res.exit_code == 2
-    assert "error: key 'uncertainty' = 'plus40'; allowed" in res.output
+    assert "error: --uncertainty: key 'uncertainty' = 'plus40'; allowed" in res.output
     res = runner.invoke(app, ["simulate", "--controller", "nosuch"])
     assert res.exit_code == 2 and "neither a preset" in res.output
     res = runner.invoke(app, ["simulate", "--duration", "5", "--format", "xlsx"])

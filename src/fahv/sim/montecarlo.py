@@ -52,7 +52,7 @@ from fahv.vehicle.uncertainty import (UNCERTAINTY_CASES, apply_perturbation, net
                                       uncertainty_case)
 
 __all__ = ["MonteCarloStudy", "MonteCarloResult", "run_monte_carlo", "run_seed", "write_report",
-           "MAX_RUNS", "MAX_BATCH_SIZE", "REPORT_PATTERNS", "load_batch"]
+           "MAX_RUNS", "MAX_BATCH_SIZE", "REPORT_PATTERNS", "load_batch", "check_scheduler"]
 
 #: Diagnostic channels kept for every run (for the error-envelope figure).
 TRACE_CHANNELS = ("e_V", "e_h")
@@ -291,19 +291,31 @@ def _check_memory(study: MonteCarloStudy, scenario: Scenario) -> None:
             f"traces, more than half of the {_gib(avail)} available; run fewer runs per study")
 
 
-def _connect(scheduler, timeout: float = 3.0):
-    """A Dask client for an address (checked to be reachable within ``timeout`` s) or as given."""
-    try:
-        from dask.distributed import Client
-    except ImportError:
-        raise ConfigError("--scheduler needs dask.distributed (pip install 'dask[distributed]')"
-                          ) from None
-    if isinstance(scheduler, Client):
-        return scheduler, False
-    if not isinstance(scheduler, str) or not scheduler.strip():
-        raise ConfigError(f"scheduler must be an address like tcp://host:8786, got "
-                          f"{show(scheduler)}")
-    address = scheduler.strip()
+def check_scheduler(address: str, timeout: float = 3.0) -> str:
+    """Check that a Dask scheduler address is well formed and answers within ``timeout`` s.
+
+    Parameters
+    ----------
+    address : str
+        ``tcp://host:port`` (or ``host:port``); other schemes (``inproc://``, ``ucx://``) are
+        passed through unchecked.
+    timeout : float
+        Seconds to wait for the connection.
+
+    Returns
+    -------
+    str
+        The address.
+
+    Raises
+    ------
+    ConfigError
+        For a malformed address or a scheduler that cannot be reached (refused, unknown host,
+        timed out); the message names the address.
+    """
+    if not isinstance(address, str) or not address.strip():
+        raise ConfigError(f"scheduler must be an address like tcp://host:8786, got {show(address)}")
+    address = address.strip()
     scheme, _, rest = address.rpartition("://")
     if scheme in ("", "tcp", "tls"):
         host, _, port = rest.rpartition(":")
@@ -315,8 +327,21 @@ def _connect(scheduler, timeout: float = 3.0):
             with socket.create_connection((host, int(port)), timeout=timeout):
                 pass
         except OSError as exc:
-            raise ConfigError(f"cannot reach the Dask scheduler at {address}: "
-                              f"{exc.strerror or exc or 'timed out'}") from None
+            reason = getattr(exc, "strerror", None) or str(exc) or "timed out"
+            raise ConfigError(f"cannot reach the Dask scheduler at {address}: {reason}") from None
+    return address
+
+
+def _connect(scheduler, timeout: float = 3.0):
+    """A Dask client for an address (checked to be reachable within ``timeout`` s) or as given."""
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise ConfigError("--scheduler needs dask.distributed (pip install 'dask[distributed]')"
+                          ) from None
+    if isinstance(scheduler, Client):
+        return scheduler, False
+    address = check_scheduler(scheduler, timeout)
     try:
         return Client(address, timeout=max(timeout, 10.0)), True
     except (OSError, TimeoutError, ValueError) as exc:
@@ -478,7 +503,8 @@ def run_monte_carlo(n_runs: int = 100, *, uncertainty: str = "random30", seed: i
                     initial_offsets: Mapping[str, float] | None = None,
                     random_theta0: bool = False, batch_size: int = 20, trace_dt: float = 0.5,
                     out_dir: str | Path | None = None, scheduler: str | Any | None = None,
-                    progress: bool | Callable[[int, int], None] = True) -> MonteCarloResult:
+                    progress: bool | Callable[[int, int], None] = True,
+                    dry_run: bool = False) -> MonteCarloResult | None:
     """Run a Monte Carlo robustness study of the closed loop.
 
     Parameters
@@ -515,10 +541,20 @@ def run_monte_carlo(n_runs: int = 100, *, uncertainty: str = "random30", seed: i
         local machine.
     progress : bool or callable
         A tqdm progress bar with ETA (``True``), none (``False``) or ``callback(done, total)``.
+    dry_run : bool
+        Only check every input (and that the scheduler answers); compute and write nothing and
+        return None.
 
     Returns
     -------
-    MonteCarloResult
+    MonteCarloResult or None
+        The study (None for a dry run).
+
+    Raises
+    ------
+    ConfigError
+        For any invalid input, a study too large for the memory, an unreachable scheduler, and a
+        study folder that holds another study, is in use, or holds a batch that does not match.
     """
     offsets = {} if initial_offsets is None else (
         dict(initial_offsets) if isinstance(initial_offsets, Mapping) else initial_offsets)
@@ -541,6 +577,10 @@ def run_monte_carlo(n_runs: int = 100, *, uncertainty: str = "random30", seed: i
     if scheduler is not None and not (isinstance(scheduler, str) or hasattr(scheduler, "submit")):
         raise ConfigError(f"scheduler must be an address or a dask.distributed Client, got "
                           f"{type(scheduler).__name__}")
+    if dry_run:
+        if isinstance(scheduler, str):
+            check_scheduler(scheduler)
+        return None
     h = _study_hash(vehicle, controller, scenario, study, prof, requirements)
     if out_dir is None:
         return _run_study(study, vehicle, controller, scenario, prof, requirements, h, None,
@@ -570,7 +610,7 @@ def _open_folder(out: Path, study: MonteCarloStudy, h: str, vehicle, controller,
         for i, row in _split(load_batch(f, h)).items():
             done.setdefault(i, row)
     if old is None or old.get("n_runs") != study.n_runs:
-        remove_stale(out, REPORT_PATTERNS)       # the reports of another study or size
+        remove_stale(out, REPORT_PATTERNS, owner="fahv montecarlo")  # another study's reports
     with atomic_write(meta, "w") as fh:
         json.dump(jsonable({"hash": h, "n_runs": study.n_runs, "fahv_version": __version__,
                             "study": to_mapping(study),
@@ -675,7 +715,7 @@ def write_report(result: MonteCarloResult, out_dir: str | Path, *, worst_history
     out = Path(out_dir)
     with folder_lock(out, "fahv montecarlo report"):
         sweep_partial(out, recursive=False)
-        remove_stale(out, REPORT_PATTERNS)
+        remove_stale(out, REPORT_PATTERNS, owner="fahv montecarlo")
         files = _write_report(result, out, worst_history)
         study = [out / "study.json"] if (out / "study.json").exists() else []
         batches = sorted((out / "batches").glob("batch_*.npz")) \

@@ -374,7 +374,8 @@ def read_manifest(folder: str | Path) -> dict | None:
     return data if isinstance(data, dict) else None
 
 
-def remove_stale(folder: str | Path, patterns: Sequence[str] = ()) -> list[Path]:
+def remove_stale(folder: str | Path, patterns: Sequence[str] = (), *,
+                 owner: str | None = None) -> list[Path]:
     """Delete the files of a previous study or reproduction in a folder.
 
     Removes the files the old manifest lists (only inside the folder), the manifest itself, and
@@ -387,17 +388,28 @@ def remove_stale(folder: str | Path, patterns: Sequence[str] = ()) -> list[Path]
         The result folder.
     patterns : sequence of str
         Glob patterns relative to the folder.
+    owner : str, optional
+        The command about to write the folder (e.g. ``"fahv reproduce"``): a folder whose
+        manifest says another command wrote it is refused, not cleared.
 
     Returns
     -------
     list of Path
         The files deleted.
+
+    Raises
+    ------
+    ConfigError
+        When the folder holds the results of another command.
     """
     folder = Path(folder)
     if not folder.is_dir():
         return []
     targets: list[Path] = []
     man = read_manifest(folder)
+    if man is not None and owner is not None and man.get("written_by") not in (None, owner):
+        raise ConfigError(f"{folder} holds the results of '{man.get('written_by')}' "
+                          f"({MANIFEST}); use another output folder for '{owner}'")
     if man is not None:
         for entry in man.get("files", []):
             rel = entry.get("path") if isinstance(entry, dict) else None

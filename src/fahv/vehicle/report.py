@@ -136,13 +136,23 @@ def trim_report(V: float = 7846.4, h: float = 85000.0, params: VehicleParameters
     seed : int, optional
         Seed of ``random30``.
 
+    envelope : Envelope, optional
+        The envelope the trim is checked against (default: :class:`Envelope`).
+
     Raises
     ------
+    ConfigError
+        A seed outside [0, 2^63 - 1].
     ParameterError
         Bad parameter file or unknown uncertainty case (or random30 without seed).
     TrimError
         No trim at ``(V, h)``.
     """
+    if seed is not None:
+        from fahv.config import check_int
+        from fahv.sim.scenario import SEED_MAX
+
+        check_int("seed", seed, 0, SEED_MAX)
     if params is None:
         nominal = default_parameters()
     elif isinstance(params, VehicleParameters):
@@ -210,7 +220,31 @@ def render_trim_report(rep: TrimReport, console=None) -> None:
 
 
 def write_json(rep: TrimReport, path: str | Path) -> Path:
-    """Write :meth:`TrimReport.as_dict` as JSON."""
+    """Write :meth:`TrimReport.as_dict` as JSON, atomically (a temporary file renamed into place:
+    a failed write leaves no file, not an empty or truncated one).
+
+    Parameters
+    ----------
+    rep : TrimReport
+        The report.
+    path : str or Path
+        The JSON file (its folder must exist).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    OSError
+        When the file cannot be written (no folder, read-only, full disk).
+    """
+    from fahv.sim.results import atomic_write, jsonable
+
     path = Path(path)
-    path.write_text(json.dumps(rep.as_dict(), indent=2) + "\n")
+    if not path.parent.is_dir():
+        raise FileNotFoundError(2, "No such file or directory", str(path.parent))
+    with atomic_write(path, "w") as fh:
+        fh.write(json.dumps(jsonable(rep.as_dict()), indent=2) + "\n")
     return path
