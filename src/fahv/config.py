@@ -114,6 +114,8 @@ def read_toml(path: str | Path, *, what: str = "file") -> dict[str, Any]:
         UTF-8 (Latin-1, UTF-16), not valid TOML, or nested more than :data:`MAX_DEPTH` levels;
         the message names the file.
     """
+    if isinstance(path, str) and not path.strip():
+        raise ConfigError(f"{what}: no file name given (empty path)")
     try:
         path = Path(path)
         st = path.stat()

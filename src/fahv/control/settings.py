@@ -271,7 +271,7 @@ def load_controller(spec: str | Path) -> ControllerSettings:
                           f"{type(spec).__name__}")
     try:
         path = Path(spec)
-        exists = path.exists()
+        exists = bool(str(spec).strip()) and path.exists()
     except (OSError, ValueError):
         exists = False
     if not exists:

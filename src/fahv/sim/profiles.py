@@ -406,7 +406,7 @@ def load_profile(spec: "str | Path | RealismProfile | None") -> RealismProfile:
                           f"RealismProfile, got {type(spec).__name__}")
     try:
         path = Path(spec)
-        exists = path.exists()
+        exists = bool(str(spec).strip()) and path.exists()
     except (OSError, ValueError):
         exists = False
     if not exists:

@@ -11,6 +11,7 @@ import dataclasses
 import math
 import numbers
 import time
+import types
 from os import PathLike
 from typing import Any, Mapping
 
@@ -310,7 +311,7 @@ def prepare(vehicle: VehicleParameters | str | None = None,
     for name, value, kind in (("envelope", envelope, Envelope), ("truth", truth, VehicleParameters),
                               ("requirements", requirements, Requirements)):
         if value is not None and not isinstance(value, kind):
-            raise ConfigError(f"{name} must be a {kind.__name__} or None, got "
+            raise ConfigError(f"{name} must be of type {kind.__name__} or None, got "
                               f"{type(value).__name__}")
     _check_theta0(theta0)
     _check_noise_key(noise_key)
@@ -505,14 +506,33 @@ def _rhs_python(run: PreparedRun, t: float, z: np.ndarray, step: int, u_hold) ->
                np.zeros(N_SENSORS), np.zeros(1))
     dz = np.zeros(z.size)
     diag = np.zeros(len(run.diag_columns))
-    run.loop.rhs.py_func(t, z, step, run.all_blocks, run.ctrl, scratch, dz,
-                         diag[:lp.N_LOOP_DIAG], diag[lp.N_LOOP_DIAG:])
+    fn = run.loop.rhs.py_func
+    kernel = fn.__globals__.get("controller_step")
+    if isinstance(kernel, types.MethodType):   # a kernel read from a block instance
+        fn = types.FunctionType(fn.__code__, {**fn.__globals__, "controller_step":
+                                              kernel.__func__}, fn.__name__)
+    fn(t, z, step, run.all_blocks, run.ctrl, scratch, dz, diag[:lp.N_LOOP_DIAG],
+       diag[lp.N_LOOP_DIAG:])
     return dz, diag
 
 
 def _nonfinite_names(values: np.ndarray, names, skip=()) -> list[str]:
     return [f"{names[i]} = {float(values[i])!r}" for i in np.flatnonzero(~np.isfinite(values))
             if i not in skip]
+
+
+def _listed(items: list[str], n: int = 4) -> str:
+    return ", ".join(items[:n]) + (f" and {len(items) - n} more" if len(items) > n else "")
+
+
+def _cause(dz, diag, run, names, skip) -> str:
+    """The non-finite signals (commands, measurements, controller diagnostics) first: they are
+    upstream of the state derivatives they make non-finite."""
+    signals = _nonfinite_names(diag, run.diag_columns, skip)
+    derivs = _nonfinite_names(dz, [f"d/dt {n}" for n in names])
+    if signals:
+        return f"signal {_listed(signals)}" + (f", then {_listed(derivs)}" if derivs else "")
+    return _listed(derivs)
 
 
 def _diag_unchecked(run: PreparedRun) -> set[int]:
@@ -532,26 +552,25 @@ def _nonfinite_quantity(run, steps, z, out_t, out_d) -> tuple[str, float, bool]:
     if at_step:   # the loop stored the stopping step: its commands and diagnostics
         bad = _nonfinite_names(out_d[-1], run.diag_columns, skip)
         if bad:
-            return "signal " + ", ".join(bad), steps * dt, True
+            return "signal " + _listed(bad), steps * dt, True
     u_hold = None
     if at_step:
         u_hold = out_d[-1][[lp.D_PHI_CMD, lp.D_DELTA_E_CMD]]
     try:
         if at_step:  # the derivative at the stopping state
             dz, diag = _rhs_python(run, steps * dt, z, steps, u_hold)
-            bad = _nonfinite_names(dz, [f"d/dt {n}" for n in names])
-            bad += _nonfinite_names(diag, run.diag_columns, skip)
-            if bad:
-                return ", ".join(bad), steps * dt, True
+            what = _cause(dz, diag, run, names, skip)
+            if what:
+                return what, steps * dt, True
         else:        # the RK4 step from z (steps - 1) gave a non-finite state: find the stage
             k, t = steps - 1, (steps - 1) * dt
             zs, ts = z, t
             for label, c_next in (("k1", 0.5), ("k2", 0.5), ("k3", 1.0), ("k4", None)):
-                dz, _ = _rhs_python(run, ts, zs, k, u_hold)
-                bad = _nonfinite_names(dz, [f"d/dt {n}" for n in names])
-                if bad:
-                    return (f"{', '.join(bad)} (RK4 stage {label} of the step from "
-                            f"t = {t:.6g} s)"), steps * dt, False
+                dz, diag = _rhs_python(run, ts, zs, k, u_hold)
+                what = _cause(dz, diag, run, names, skip)
+                if what:
+                    return (f"{what} (RK4 stage {label} of the step from t = {t:.6g} s)",
+                            steps * dt, False)
                 if c_next is None:
                     break
                 zs, ts = z + c_next * dt * dz, t + c_next * dt

@@ -492,8 +492,13 @@ def parameters_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", nam
         raise ParameterError(f"{source}: key 'meta.name' must be a string, got {show(meta['name'])}")
     perturbation = _perturbation_record(meta.get("perturbation", {}), source)
     prov = data.get("provenance", {})
-    if not isinstance(prov, Mapping) or not all(isinstance(v, str) for v in prov.values()):
-        raise ParameterError(f"{source}: '[provenance]' must be a table of strings (group -> text)")
+    if not isinstance(prov, Mapping):
+        raise ParameterError(f"{source}: '[provenance]' must be a table of strings (group -> text), "
+                             f"got {show(prov)}")
+    for k, v in prov.items():
+        if not isinstance(v, str):
+            raise ParameterError(f"{source}: '[provenance]' must be a table of strings (group -> "
+                                 f"text): key 'provenance.{k}' is {show(v)}")
     return VehicleParameters(
         values=values,
         name=name or str(meta.get("name", Path(source).stem)),
