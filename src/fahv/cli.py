@@ -55,9 +55,13 @@ def _fail(exc: BaseException | str) -> None:
 
 
 def _os_error_text(exc: OSError) -> str:
+    import errno
+
     reason = exc.strerror or _line(exc) or type(exc).__name__
+    verb = "write" if exc.errno in (errno.ENOSPC, errno.EROFS, errno.EDQUOT, errno.EFBIG,
+                                    errno.EACCES, errno.EPERM) else "access"
     if exc.filename:
-        return f"cannot access {exc.filename}: {reason}"
+        return f"cannot {verb} {exc.filename}: {reason}"
     return f"input/output error: {reason}"
 
 

@@ -70,6 +70,8 @@ REPORT_PATTERNS = ("runs.parquet", "runs.csv", "summary.json", "summary.md",
 _RUN_ARRAYS = ("index", "trace_t", "trace", "metrics", "status", "steps", "env_code", "z_final",
                "net_direct_lift")
 _STAMP = ("study_hash", "fahv_version", "checksum")
+# the study's own files, never removed with its reports
+_STUDY_FILES = ("study.json", "batches/")
 
 
 def run_seed(study_seed: int, index: int) -> int:
@@ -610,7 +612,7 @@ def _open_folder(out: Path, study: MonteCarloStudy, h: str, vehicle, controller,
         for i, row in _split(load_batch(f, h)).items():
             done.setdefault(i, row)
     if old is None or old.get("n_runs") != study.n_runs:
-        remove_stale(out, REPORT_PATTERNS, owner="fahv montecarlo")  # another study's reports
+        remove_stale(out, REPORT_PATTERNS, owner="fahv montecarlo", keep=_STUDY_FILES)
     with atomic_write(meta, "w") as fh:
         json.dump(jsonable({"hash": h, "n_runs": study.n_runs, "fahv_version": __version__,
                             "study": to_mapping(study),
@@ -715,7 +717,7 @@ def write_report(result: MonteCarloResult, out_dir: str | Path, *, worst_history
     out = Path(out_dir)
     with folder_lock(out, "fahv montecarlo report"):
         sweep_partial(out, recursive=False)
-        remove_stale(out, REPORT_PATTERNS, owner="fahv montecarlo")
+        remove_stale(out, REPORT_PATTERNS, owner="fahv montecarlo", keep=_STUDY_FILES)
         files = _write_report(result, out, worst_history)
         study = [out / "study.json"] if (out / "study.json").exists() else []
         batches = sorted((out / "batches").glob("batch_*.npz")) \

@@ -86,6 +86,15 @@ def _fsync_file(path: str | Path) -> None:
         os.close(fd)
 
 
+def _named(exc: OSError, path: Path) -> OSError:
+    """The error with the final file's name when the writer did not give one (pyarrow, savefig)."""
+    if exc.filename:
+        return exc
+    err = OSError(exc.errno, exc.strerror or " ".join(str(exc).split()), str(path))
+    err.__cause__ = exc
+    return err
+
+
 def _temp_beside(path: Path, suffix: str = "") -> str:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=_PART + suffix, dir=path.parent)
@@ -114,6 +123,10 @@ def atomic_write(path: str | Path, mode: str = "wb"):
             os.fsync(fh.fileno())
         os.replace(tmp, path)
         _fsync_dir(path.parent)
+    except OSError as exc:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise _named(exc, path) from None
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
@@ -138,6 +151,10 @@ def atomic_write_via(path: str | Path, writer: Callable[[str], Any]) -> None:
         _fsync_file(tmp)
         os.replace(tmp, path)
         _fsync_dir(path.parent)
+    except OSError as exc:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise _named(exc, path) from None
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
@@ -172,9 +189,12 @@ class FileGroup:
         final = self.folder / name
         tmp = _temp_beside(final, final.suffix)
         self._pending.append((tmp, final))
-        writer(tmp)
-        os.chmod(tmp, file_mode())
-        _fsync_file(tmp)
+        try:
+            writer(tmp)
+            os.chmod(tmp, file_mode())
+            _fsync_file(tmp)
+        except OSError as exc:
+            raise _named(exc, final) from None
         return final
 
     def write_text(self, name: str, text: str) -> Path:
@@ -375,7 +395,7 @@ def read_manifest(folder: str | Path) -> dict | None:
 
 
 def remove_stale(folder: str | Path, patterns: Sequence[str] = (), *,
-                 owner: str | None = None) -> list[Path]:
+                 owner: str | None = None, keep: Sequence[str] = ()) -> list[Path]:
     """Delete the files of a previous study or reproduction in a folder.
 
     Removes the files the old manifest lists (only inside the folder), the manifest itself, and
@@ -391,6 +411,9 @@ def remove_stale(folder: str | Path, patterns: Sequence[str] = (), *,
     owner : str, optional
         The command about to write the folder (e.g. ``"fahv reproduce"``): a folder whose
         manifest says another command wrote it is refused, not cleared.
+    keep : sequence of str
+        Paths (relative, or folder prefixes ending in ``/``) that are never removed (a study's
+        finished batches and its ``study.json``).
 
     Returns
     -------
@@ -410,11 +433,12 @@ def remove_stale(folder: str | Path, patterns: Sequence[str] = (), *,
     if man is not None and owner is not None and man.get("written_by") not in (None, owner):
         raise ConfigError(f"{folder} holds the results of '{man.get('written_by')}' "
                           f"({MANIFEST}); use another output folder for '{owner}'")
-    if man is not None:
-        for entry in man.get("files", []):
+    if man is not None and isinstance(man.get("files"), list):
+        for entry in man["files"]:
             rel = entry.get("path") if isinstance(entry, dict) else None
             p = _inside(folder, rel)
-            if p is not None:
+            if p is not None and not any(rel == k or (k.endswith("/") and rel.startswith(k))
+                                         for k in keep):
                 targets.append(p)
     targets.append(folder / MANIFEST)
     for pat in patterns:
