@@ -276,3 +276,24 @@ def test_the_folder_lock_refuses_a_second_process_and_is_freed_when_it_ends(tmp_
     with folder_lock(tmp_path, "after"):           # a killed holder leaves no stale lock
         with folder_lock(tmp_path):                # re-entrant in one process
             pass
+
+
+def test_memory_error_is_one_line(tmp_path, monkeypatch):
+    import fahv.sim.run as run
+
+    def no_memory(prepared):
+        raise MemoryError
+
+    monkeypatch.setattr(run, "run_prepared", no_memory)
+    code, stdout, err = _invoke(["simulate", *SHORT, "--out", str(tmp_path / "out")])
+    assert code == 2 and "not enough memory" in _one_error(err)
+    assert not list((tmp_path / "out").glob("*"))
+
+
+def test_an_empty_section_is_run_with_a_one_line_warning(tmp_path):
+    sc = tmp_path / "sc.toml"
+    sc.write_text("duration = 12.0\n[initial_state]\n")
+    code, stdout, err = _invoke(["simulate", "--scenario", str(sc)])
+    assert code == 0, err
+    warned = [ln for ln in err.splitlines() if ln.startswith("warning: ")]
+    assert warned == [f"warning: {sc}: section [initial_state] is empty; its defaults are used"]

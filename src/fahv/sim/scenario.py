@@ -41,6 +41,8 @@ MEMORY_FRACTION = 0.5
 # bytes per stored value: the output arrays, then the table and the hstack copy made on export
 _BYTES_PER_VALUE = 8 * 3
 _ETA_NAMES = ("eta1", "eta1dot", "eta2", "eta2dot", "eta3", "eta3dot")
+# stored states and diagnostics of a run of the paper's controller (for estimates in messages)
+_TYPICAL_SIGNALS = 70
 
 
 def available_memory() -> int:
@@ -198,10 +200,12 @@ class Scenario(TomlConfig):
         if isinstance(self.duration, float) and math.isfinite(self.duration) \
                 and self.duration > DURATION_MAX:
             steps = self.duration / self.dt
+            samples = steps / max(self.output_dt / self.dt, 1.0)
             raise ConfigError(
                 f"key 'duration' = {self.duration!r} s is outside the allowed range (0, "
                 f"{DURATION_MAX:g}] s: with dt = {self.dt} s it would be {steps:.3g} RK4 steps and "
-                f"{steps / max(self.output_dt / self.dt, 1.0):.3g} stored samples per signal")
+                f"{samples:.3g} stored samples, about {_gib(samples * _TYPICAL_SIGNALS * 8)} of "
+                f"time histories ({_TYPICAL_SIGNALS} signals)")
         check_range("duration", self.duration, 0.0, DURATION_MAX, lo_open=True, unit="s")
         check_range("output_dt", self.output_dt, self.dt, DURATION_MAX, unit="s")
         ratio = self.output_dt / self.dt
