@@ -473,7 +473,8 @@ def bad_command_lines(draw):
                "seed": ("--seed", st.sampled_from(["-1", "x"])),
                "uncertainty": ("--uncertainty", st.sampled_from(["plus50", "random30"])),
                "params": ("--params", st.sampled_from(["/no/such.toml", "/"])),
-               "json": ("--json", st.sampled_from(["folder", "missing-folder", "under-file"]))}[
+               "json": ("--json", st.sampled_from(["folder", "missing-folder", "under-file",
+                                                   "device"]))}[
             what]
     else:
         what = draw(st.sampled_from(["preset", "duration", "out"]))
@@ -510,7 +511,7 @@ def _arg_case(case, tally: Tally) -> None:
             out_dir = out if value == "ok" else None
         elif option == "--json":
             target = {"folder": tmp, "missing-folder": tmp / "nope" / "t.json",
-                      "under-file": existing / "t.json"}[value]
+                      "under-file": existing / "t.json", "device": Path("/dev/null")}[value]
             args += ["--json", str(target)]
             token = (str(target), "--json")
             out_dir = tmp / "nope"

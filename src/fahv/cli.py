@@ -135,6 +135,8 @@ def _check_file_target(path: Path, option: str) -> None:
 
     if path.is_dir():
         raise ConfigError(f"cannot write {option} {path}: it is a folder")
+    if os.path.lexists(path) and not path.is_file():
+        raise ConfigError(f"cannot write {option} {path}: it exists and is not a regular file")
     parent = path.parent
     if not parent.is_dir():
         raise ConfigError(f"cannot write {path}: the folder {parent} does not exist")

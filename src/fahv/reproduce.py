@@ -363,7 +363,8 @@ def _report_text(records, md_table, vehicle, scenario, presets, wall, profile,
         "",
         "## Figures",
         "",
-        f"`fig3.png`/`fig3.pdf` and `fig4.png`/`fig4.pdf`: preset {md_code(presets[0])}; the other presets "
+        f"`fig3.png`/`fig3.pdf` and `fig4.png`/`fig4.pdf`: preset {md_code(presets[0])}; the "
+        "other presets "
         "as `fig3_<preset>` and `fig4_<preset>`. Time histories: `runs/<preset>_<case>.*` with a "
         "JSON summary of each run (full configuration included).",
         "",

@@ -139,7 +139,8 @@ def test_unknown_preset_message():
 
 
 def test_random30_reports_net_direct_lift():
-    r = simulate(scenario=paper_scenario(uncertainty="random30", seed=11, duration=1.0, settle_time=0.5))
+    r = simulate(scenario=paper_scenario(uncertainty="random30", seed=11, duration=1.0,
+                                         settle_time=0.5))
     truth = r.config["truth"]
     assert set(truth["perturbation"]) >= {"CL_de", "CL_dc", "CM_a"}
     d = truth["perturbation"]
@@ -149,7 +150,8 @@ def test_random30_reports_net_direct_lift():
 
 def test_explicit_perturbation_in_a_scenario_file(tmp_path):
     p = tmp_path / "sc.toml"
-    p.write_text("duration = 1.0\nsettle_time = 0.5\n[perturbation]\nCL_a = 0.2\nCM_eta = [0.1, 0.0, -0.1]\n")
+    p.write_text("duration = 1.0\nsettle_time = 0.5\n[perturbation]\nCL_a = 0.2\n"
+                 "CM_eta = [0.1, 0.0, -0.1]\n")
     sc = Scenario.from_toml(p)
     r = simulate(scenario=sc)
     assert r.config["truth"]["perturbation"] == {"CL_a": 0.2, "CM_eta": [0.1, 0.0, -0.1]}

@@ -125,7 +125,8 @@ class MonteCarloStudy:
             raise ConfigError(f"seed = {self.seed} must be >= 0")
         check_int("seed", self.seed, 0, SEED_MAX)
         if not isinstance(self.random_theta0, bool):
-            raise ConfigError(f"random_theta0 must be true or false, got {show(self.random_theta0)}")
+            raise ConfigError(f"random_theta0 must be true or false, got "
+                              f"{show(self.random_theta0)}")
         check_range("trace_dt", self.trace_dt, 0.0, 1e5, lo_open=True, unit="s")
         if not isinstance(self.initial_offsets, Mapping):
             raise ConfigError(f"initial_offsets must be a mapping of state name -> half-width, got "

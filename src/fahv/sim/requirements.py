@@ -20,6 +20,8 @@ __all__ = ["Requirement", "Requirements", "load_requirements", "default_requirem
            "check_requirements", "all_met", "failed_names"]
 
 WHEN = ("all", "nominal", "perturbed")
+#: Largest magnitude of a requirement's limit (any measure of a run is far below it).
+LIMIT_MAX = 1e12
 
 
 @dataclass(frozen=True)
@@ -57,11 +59,12 @@ class Requirement:
             raise ConfigError(f"requirement {self.name!r}: a 'reason' is required")
         for k in ("max", "min"):
             if getattr(self, k) is not None:
-                check_range(f"requirement {self.name!r}: {k}", getattr(self, k), unit=self.unit)
+                check_range(f"requirement {self.name!r}: {k}", getattr(self, k), -LIMIT_MAX,
+                            LIMIT_MAX, unit=self.unit)
         known = measure_names()
         if self.measure not in known:
-            raise ConfigError(f"requirement {self.name!r}: 'measure' = {show(self.measure)} is not a "
-                              f"measure of a run; allowed: {sorted(known)}")
+            raise ConfigError(f"requirement {self.name!r}: 'measure' = {show(self.measure)} is "
+                              f"not a measure of a run; allowed: {sorted(known)}")
 
     def applies(self, case: str) -> bool:
         """Whether the requirement applies to an uncertainty case."""

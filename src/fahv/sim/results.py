@@ -96,6 +96,9 @@ def _named(exc: OSError, path: Path) -> OSError:
 
 
 def _temp_beside(path: Path, suffix: str = "") -> str:
+    if os.path.lexists(path) and not path.is_file():
+        # a folder, device or pipe under the target name would be replaced by the rename
+        raise OSError(errno.EEXIST, "exists and is not a regular file", str(path))
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=_PART + suffix, dir=path.parent)
     os.close(fd)

@@ -58,8 +58,9 @@ _BOUND_INFO = {
 _ANGLE_BOUNDS = {n for n, info in _BOUND_INFO.items() if info[3]}
 # Physical range of every bound (internal units): V and h where the vehicle can fly at all, angles
 # within +/-90 deg, the fuel equivalence ratio non-negative and at most 10.
-_PHYSICAL = {"V": (0.0, 1e5, "ft/s"), "h": (-1e4, 1e6, "ft"), "alpha": (-math.pi / 2, math.pi / 2, "rad"),
-             "phi": (0.0, 10.0, ""), "delta_e": (-math.pi / 2, math.pi / 2, "rad"),
+_PHYSICAL = {"V": (0.0, 1e5, "ft/s"), "h": (-1e4, 1e6, "ft"),
+             "alpha": (-math.pi / 2, math.pi / 2, "rad"), "phi": (0.0, 10.0, ""),
+             "delta_e": (-math.pi / 2, math.pi / 2, "rad"),
              "delta_c": (-math.pi / 2, math.pi / 2, "rad")}
 # state index of the quantity each state bound refers to (V, h, alpha)
 _STATE_INDEX = {"V": 0, "h": 1, "alpha": 3}
@@ -97,8 +98,9 @@ class Envelope:
             object.__setattr__(self, name, float(v))
             lo, hi, unit = _PHYSICAL[_BOUND_INFO[name][0]]
             if not lo <= float(v) <= hi:
-                raise ParameterError(f"envelope: '{name}' = {float(v)!r} {unit} is outside the "
-                                     f"physical range [{lo:.6g}, {hi:.6g}] {unit}".replace("  ", " "))
+                u = f" {unit}" if unit else ""
+                raise ParameterError(f"envelope: '{name}' = {float(v)!r}{u} is outside the "
+                                     f"physical range [{lo:.6g}, {hi:.6g}]{u}")
         for k in range(0, len(BOUND_NAMES), 2):
             lo, hi = BOUND_NAMES[k], BOUND_NAMES[k + 1]
             if not getattr(self, lo) < getattr(self, hi):
@@ -162,7 +164,8 @@ class Envelope:
         """
         unknown = sorted(set(changes) - set(BOUND_NAMES))
         if unknown:
-            raise ParameterError(f"envelope: unknown bound(s) {unknown}; allowed: {list(BOUND_NAMES)}")
+            raise ParameterError(f"envelope: unknown bound(s) {unknown}; allowed: "
+                                 f"{list(BOUND_NAMES)}")
         return dataclasses.replace(self, **changes)
 
 

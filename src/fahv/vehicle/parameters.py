@@ -489,12 +489,13 @@ def parameters_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", nam
     if not isinstance(meta, Mapping):
         raise ParameterError(f"{source}: '[meta]' must be a table, got {show(meta)}")
     if "name" in meta and not isinstance(meta["name"], str):
-        raise ParameterError(f"{source}: key 'meta.name' must be a string, got {show(meta['name'])}")
+        raise ParameterError(f"{source}: key 'meta.name' must be a string, got "
+                             f"{show(meta['name'])}")
     perturbation = _perturbation_record(meta.get("perturbation", {}), source)
     prov = data.get("provenance", {})
     if not isinstance(prov, Mapping):
-        raise ParameterError(f"{source}: '[provenance]' must be a table of strings (group -> text), "
-                             f"got {show(prov)}")
+        raise ParameterError(f"{source}: '[provenance]' must be a table of strings (group -> "
+                             f"text), got {show(prov)}")
     for k, v in prov.items():
         if not isinstance(v, str):
             raise ParameterError(f"{source}: '[provenance]' must be a table of strings (group -> "
