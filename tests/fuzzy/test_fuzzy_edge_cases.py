@@ -129,12 +129,19 @@ def test_invalid_method_code_in_kernel_raises():
                       np.empty(2))
 
 
-def test_very_large_systems_use_the_batch_kernel():
+def test_large_systems_and_caller_owned_work():
+    """Any size works through the single-input kernel; its scratch is the caller's."""
     fls = grid_system([(0.0, 1.0), (0.0, 1.0)], n_sets=[60, 60])          # 3600 rules
     kinds, mf, rules = fls.packed()
     theta = np.linspace(-1.0, 1.0, fls.n_rules)
     x = np.array([0.3, 0.7])
-    with pytest.raises(ValueError, match="use it2_output_batch"):
-        K.it2_output(x, kinds, mf, rules, theta, K.METHOD_EXACT, np.empty(fls.n_rules))
+    n = K.it2_work_size(kinds, rules)
+    assert n == K.N_WORK_ROWS * max(fls.n_rules + 1, 2 * 60)
+    phi = np.empty(fls.n_rules)
+    work = np.full(n, np.nan)
+    y = K.it2_output(x, kinds, mf, rules, theta, K.METHOD_EXACT, phi, work)
     out = fls.evaluate(x, theta=theta)
-    assert np.isfinite(out.y) and abs(out.phi.sum() - 1.0) < 1e-12
+    assert y == out.y and np.array_equal(phi, out.phi)
+    assert K.it2_output(x, kinds, mf, rules, theta, K.METHOD_EXACT, phi) == y     # allocates
+    with pytest.raises(ValueError, match="it2_work_size"):
+        K.it2_output(x, kinds, mf, rules, theta, K.METHOD_EXACT, phi, np.empty(n - 1))

@@ -1,17 +1,22 @@
-"""Compiled kernels of the interval type-2 fuzzy logic system (SPEC section 3, paper section IV).
+"""Compiled kernels of the interval type-2 fuzzy logic system (paper section IV).
 
 Everything here is ``@njit(cache=True)`` so that the controller's compiled code can call it inside
-its right-hand side; the single-input kernels neither allocate nor touch reference counts. The
-packed representation of a system is three arrays:
+its right-hand side. The single-input kernels :func:`it2_output` and :func:`it2_full` take a
+caller-owned scratch array ``work`` (float64, at least :func:`it2_work_size` words) and then
+allocate nothing; without it they allocate their scratch on every call. The packed
+representation of a system is three arrays:
 
 ``kinds`` : int64 (p, nmax)
     Kind of set ``j`` of input ``i``: :data:`KIND_UNCERTAIN_STD`, :data:`KIND_UNCERTAIN_MEAN`,
-    or :data:`KIND_NONE` for padding when inputs have different numbers of sets.
-``mf`` : float64 (p, nmax, 4)
-    Kind 0: ``[c, c, s_lo, s_hi]``, upper MF ``exp(-(x - c)^2 / (2 s_hi^2))``, lower MF the
-    same with ``s_lo <= s_hi``. Kind 1: ``[c1, c2, s, s]``, means in ``[c1, c2]``, upper MF 1
+    :data:`KIND_TRAPEZOID`, or :data:`KIND_NONE` for padding when inputs have different numbers
+    of sets.
+``mf`` : float64 (p, nmax, N_MF_PARAMS)
+    Kind 0: ``[c, c, s_lo, s_hi, ...]``, upper MF ``exp(-(x - c)^2 / (2 s_hi^2))``, lower MF the
+    same with ``s_lo <= s_hi``. Kind 1: ``[c1, c2, s, s, ...]``, means in ``[c1, c2]``, upper MF 1
     between them and the one-sided Gaussians outside, lower MF the smaller of the two Gaussians.
-    Column 2 is the spread of the lower MF and column 3 that of the upper MF for both kinds.
+    Kind 2: ``[a, b, c, d, a_lo, d_lo, h]``, upper MF the trapezoid with feet ``a, d`` and
+    shoulders ``b, c`` (a triangle when ``b == c``), lower MF ``h`` times the trapezoid with feet
+    ``a_lo, d_lo`` and the same shoulders. The Gaussian kinds use the first four columns only.
 ``rules`` : int64 (M, p)
     The set index used by each input in each rule.
 
@@ -20,31 +25,40 @@ the defuzzified output as equation (17),
 
     y = (y_l + y_r) / 2 = theta^T (xi_l + xi_r) / 2 = theta^T phi(x),
 
-with ``xi_l``, ``xi_r`` the firing vectors normalised at the left and right switch points. All
-kernels return ``phi`` (the regressor of the adaptive laws) and ``y = theta^T phi``.
+with ``xi_l``, ``xi_r`` the firing vectors normalised at the left and right switch points, and
+uses it in the approximators (18). All kernels return ``phi`` (the regressor of the adaptive
+laws) and ``y = theta^T phi``.
 
 Switch points are counts in ascending-``theta`` order (Mendel's L and R): ``y_l`` uses the upper
 firing for the ``k_l`` rules with the smallest ``theta`` and the lower firing for the rest;
 ``y_r`` uses the lower firing for the ``k_r`` smallest and the upper firing for the rest. The
 approximations (Nie–Tan, Wu–Mendel) have no switch points and report :data:`SWITCH_NONE`.
 
-Conventions shared by every method (SPEC section 3, edge cases):
+Conventions shared by every method:
 
-* Firing is computed with a common factor removed (per input, the largest upper grade is scaled
-  to 1; explicit rule lists fall back to log-domain firing). Type reduction is invariant to a
-  common factor, and this keeps inputs far outside the sets from underflowing every firing to 0:
-  far away, the nearest rule takes over.
+* Firing is computed with a common factor removed: every firing is divided by the largest upper
+  firing over the rules (grids: per input, the largest upper grade is scaled to 1; explicit rule
+  lists: per-rule sums of log grades). Type reduction is invariant to a common factor, and this
+  keeps inputs far outside the sets from underflowing every firing to 0.
+* The exact methods also scale ``theta`` by a power of two (exact) so that its largest magnitude
+  is in [0.5, 1): consequents of any magnitude (1e-200 or 1e200) reduce alike.
 * If the lower firing is 0 for every rule, it is replaced by the upper firing (the system is then
   the type-1 weighted average with the upper firing); nothing divides by 0. If the upper firing
-  is 0 everywhere too (only possible for firing passed to :func:`type_reduce`), every rule is
-  treated as fully fired. Wu–Mendel also applies the first fallback when sum(f_lo) is below
-  1e-250 sum(f_hi), where its slopes would overflow.
+  is 0 everywhere too, every rule is treated as fully fired. Wu–Mendel also applies the first
+  fallback when sum(f_lo) is below 1e-250 sum(f_hi), where its slopes would overflow.
+* Lower firing that is positive but tiny (its sum below 2^-500 of the largest upper firing,
+  subnormal included) is handled exactly on a slower path: every weighted average is evaluated
+  with its own power-of-two scale, so no product loses bits to underflow.
+* KM, EKM and EIASC end with the same check: from their switch point they walk to the one that
+  satisfies theta_k <= y <= theta_k+1, deciding each step by the sign of two sums of
+  non-negative terms (not by comparing a rounded y with theta), so rounding cannot stop them at
+  a wrong switch point.
 * Ties: only boundaries between distinct ``theta`` values are switch-point candidates; on equal
   values the lowest switch point wins. If all ``theta`` are equal (``theta = 0`` at start-up),
   ``k_l = k_r = 0``, so ``phi = (f_lo / sum f_lo + f_hi / sum f_hi) / 2`` for every exact
-  method. Where the optimum is attained at two switch points (zero-width firing intervals) the
-  exact methods may pick different ones; ``y_l``, ``y_r`` and ``y`` are the same.
-* Inputs must be finite (NaN propagates to the output; nothing raises inside a right-hand side).
+  method.
+* Inputs must be finite (NaN propagates to the output; nothing raises inside a right-hand side
+  except for an unknown method or a too small ``work``).
 """
 
 from __future__ import annotations
@@ -52,17 +66,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, types
-from numba.core import cgutils
-from numba.extending import intrinsic
-from numba.np.arrayobj import make_array, populate_array
+from numba import njit
 
 __all__ = [
     "METHOD_EXACT", "METHOD_KM", "METHOD_EKM", "METHOD_EIASC", "METHOD_NIE_TAN",
     "METHOD_WU_MENDEL", "N_METHODS", "KIND_NONE", "KIND_UNCERTAIN_STD", "KIND_UNCERTAIN_MEAN",
-    "SWITCH_NONE", "membership_grades", "firing_interval", "firing_interval_scaled",
-    "type_reduce", "wu_mendel_bounds", "it2_output", "it2_full", "it2_output_batch",
-    "it2_full_batch",
+    "KIND_TRAPEZOID", "N_MF_PARAMS", "N_WORK_ROWS", "SWITCH_NONE", "it2_work_size", "membership_grades",
+    "firing_interval", "firing_interval_scaled", "type_reduce", "wu_mendel_bounds", "it2_output",
+    "it2_full", "it2_output_batch", "it2_full_batch", "it2_full_batch_rows",
 ]
 
 METHOD_EXACT = 0
@@ -76,56 +87,77 @@ N_METHODS = 6
 KIND_NONE = -1
 KIND_UNCERTAIN_STD = 0
 KIND_UNCERTAIN_MEAN = 1
+KIND_TRAPEZOID = 2
+
+# Columns of mf: the trapezoid needs seven (upper a, b, c, d; lower feet; lower height).
+N_MF_PARAMS = 7
 
 SWITCH_NONE = -1
 
 # Insertion sort is stable and allocation-free; beyond this size a stable mergesort wins.
 _INSERTION_SORT_MAX = 48
 
-# Implementation note. The hot path passes one flat float64 scratch buffer ``w`` (and one int64
-# buffer ``iw``) with integer offsets instead of slicing views, and the private helpers, which never
-# allocate, are compiled without numba's reference counting (``_nrt=False``): every array view and
-# every array argument of an NRT function costs a pair of atomic reference-count operations, which
-# dominated the call time (several hundred ns per call before this). error_model="numpy" gives
-# IEEE division (no zero checks, no exceptions from inside a right-hand side).
-_helper = njit(cache=True, _nrt=False, error_model="numpy", fastmath=False)
+# With the largest upper firing scaled to 1 and |theta| <= 1, a total lower firing of at least
+# 2^-500 keeps every candidate's denominator >= 2^-500: products and cross-multiplications then
+# stay clear of the subnormal range by far more than the 1e-12 the results are exact to.
+_FAST_MIN = 2.0 ** -500
 
-# The single-input kernels keep their scratch (about 11 M + 2 p nmax words) on the stack: no
-# allocation and no reference counting. 32768 words (256 KiB) allow about 2900 rules; larger
-# systems go through the batch kernels, which use the heap.
-_STACK_MAX_WORDS = 32768
-
-
-def _make_stack_empty(dtype):
-    """An intrinsic ``n -> 1-D array`` on the caller's stack frame (valid until it returns)."""
-    arrty = types.Array(dtype, 1, "C")
-
-    @intrinsic
-    def stack_empty(typingctx, n):
-        def codegen(context, builder, signature, args):
-            llty = context.get_value_type(dtype)
-            ptr = builder.alloca(llty, size=args[0])
-            ary = make_array(arrty)(context, builder)
-            itemsize = context.get_constant(types.intp, context.get_abi_sizeof(llty))
-            populate_array(ary, data=ptr, shape=cgutils.pack_array(builder, [args[0]]),
-                           strides=cgutils.pack_array(builder, [itemsize]), itemsize=itemsize,
-                           meminfo=None)
-            return ary._getvalue()
-        return arrty(types.intp), codegen
-    return stack_empty
+# error_model="numpy" gives IEEE division (no zero checks, no exceptions from inside a
+# right-hand side). Each call of a compiled function costs a pair of atomic reference-count
+# operations per array argument, which would dominate the cost of a call here: the small and
+# hot helpers are therefore inlined (``_inline``) into a few stage functions (sort, firing,
+# reduction), and only the stages and the rarer paths are real calls.
+_helper = njit(cache=True, error_model="numpy")
+_inline = njit(cache=True, error_model="numpy", inline="always")
 
 
-_stack_f64 = _make_stack_empty(types.float64)
-_stack_i64 = _make_stack_empty(types.int64)
+# --------------------------------------------------------------------------------------------
+# Scratch layout
+# --------------------------------------------------------------------------------------------
+
+# Rows of the scratch ``work`` viewed as a (N_WORK_ROWS, W) array, W = max(M + 1, p nmax):
+# grades (lower, upper), firing in rule order (lower, upper), sorted theta and firing, the four
+# suffix sums of the exact method, and four int64 rows (read through an int64 view of the same
+# memory): the sort order, merge-sort scratch, the grid odometer and its limits. Indexing a row
+# of a 2-D array needs neither views (whose reference counting would cost more than the work
+# here) nor negative-index checks inside the loops.
+_R_GL, _R_GU, _R_FL, _R_FH, _R_TS, _R_LS, _R_US, _R_SA = 0, 1, 2, 3, 4, 5, 6, 7
+_R_ORDER, _R_MERGE, _R_ODO = 11, 12, 13
+N_WORK_ROWS = 15
+
+
+@njit(cache=True)
+def _work_width(p, nmax, M):
+    return max(M + 1, p * nmax)
+
+
+@njit(cache=True)
+def it2_work_size(kinds, rules):
+    """Number of float64 words of scratch :func:`it2_output` and :func:`it2_full` need.
+
+    ``15 * max(M + 1, p nmax)`` for ``kinds`` of shape (p, nmax) and ``rules`` of shape (M, p).
+
+    Parameters
+    ----------
+    kinds : int64 (p, nmax)
+        Set kinds of the packed system.
+    rules : int64 (M, p)
+        Rules of the packed system.
+
+    Returns
+    -------
+    int
+    """
+    return N_WORK_ROWS * _work_width(kinds.shape[0], kinds.shape[1], rules.shape[0])
 
 
 # --------------------------------------------------------------------------------------------
 # Membership and firing
 # --------------------------------------------------------------------------------------------
 
-@_helper
-def _log_grades(kind, c1, c2, s_lo, s_hi, xi):
-    """(log lower grade, log upper grade) of one set at ``xi``."""
+@_inline
+def _log_gauss(kind, c1, c2, s_lo, s_hi, xi):
+    """(log lower grade, log upper grade) of a Gaussian set at ``xi``."""
     if kind == KIND_UNCERTAIN_STD:
         d = xi - c1
         a = d / s_lo
@@ -147,99 +179,151 @@ def _log_grades(kind, c1, c2, s_lo, s_hi, xi):
     return -0.5 * a * a, -0.5 * b * b
 
 
-@njit(cache=True, error_model="numpy", fastmath=False)
+@_inline
+def _trap(a, b, c, d, x):
+    """Trapezoid with feet a <= d and shoulders b <= c (vertical sides where a == b or c == d)."""
+    if x < b:
+        if x <= a:
+            return 0.0
+        return (x - a) / (b - a)
+    if x > c:
+        if x >= d:
+            return 0.0
+        return (d - x) / (d - c)
+    return 1.0
+
+
+@_inline
+def _log(g):
+    return math.log(g) if g > 0.0 else -np.inf
+
+
+@_inline
+def _set_log_grades(kinds, mf, i, j, xi):
+    """(log lower, log upper) grade of set j of input i at ``xi``; -inf for a zero grade."""
+    k = kinds[i, j]
+    if k == KIND_TRAPEZOID:
+        up = _trap(mf[i, j, 0], mf[i, j, 1], mf[i, j, 2], mf[i, j, 3], xi)
+        lo = mf[i, j, 6] * _trap(mf[i, j, 4], mf[i, j, 1], mf[i, j, 2], mf[i, j, 5], xi)
+        return _log(lo), _log(up)
+    return _log_gauss(k, mf[i, j, 0], mf[i, j, 1], mf[i, j, 2], mf[i, j, 3], xi)
+
+
+@njit(cache=True, error_model="numpy")
 def membership_grades(x, kinds, mf, g_lo, g_hi):
     """Lower and upper membership grades of every set, unscaled.
 
     Parameters
     ----------
     x : float64 (p,)
-    kinds, mf : packed sets (see module docstring)
-    g_lo, g_hi : float64 (p, nmax), written; padding entries are set to 0.
+        One input vector.
+    kinds, mf : arrays
+        Packed sets (see the module docstring).
+    g_lo, g_hi : float64 (p, nmax)
+        Written; padding entries are set to 0.
     """
     p = kinds.shape[0]
     nmax = kinds.shape[1]
     for i in range(p):
         for j in range(nmax):
-            k = kinds[i, j]
-            if k < 0:
+            if kinds[i, j] < 0:
                 g_lo[i, j] = 0.0
                 g_hi[i, j] = 0.0
             else:
-                a, b = _log_grades(k, mf[i, j, 0], mf[i, j, 1], mf[i, j, 2], mf[i, j, 3], x[i])
+                a, b = _set_log_grades(kinds, mf, i, j, x[i])
                 g_lo[i, j] = math.exp(a)
                 g_hi[i, j] = math.exp(b)
 
 
-@_helper
+@_inline
 def _scaled_grades(xv, xo, kinds, mf, w):
     """Grades with the largest upper grade of each input scaled to 1, into ``w[0:2 p nmax]``.
 
     Lower grade of set j of input i at ``i*nmax + j``, upper at ``p*nmax + i*nmax + j``; the input
-    is ``xv[xo:xo + p]``. Returns the total log scale removed.
+    is ``xv[xo:xo + p]``. Returns the total log scale removed (-inf when some input has no set
+    with a positive upper grade; its grades are then all 0).
     """
     p = kinds.shape[0]
     nmax = kinds.shape[1]
     off = p * nmax
-    gl = w[:off]
-    gu = w[off:2 * off]
-    x = xv[xo:xo + p]
     log_scale = 0.0
     for i in range(p):
         m = -np.inf
         base = i * nmax
-        xi = x[i]
+        xi = xv[xo + i]
         for j in range(nmax):
             k = kinds[i, j]
             if k >= 0:
-                a, b = _log_grades(k, mf[i, j, 0], mf[i, j, 1], mf[i, j, 2], mf[i, j, 3], xi)
-                gl[base + j] = a
-                gu[base + j] = b
+                if k == KIND_TRAPEZOID:
+                    a, b = _set_log_grades(kinds, mf, i, j, xi)
+                else:
+                    a, b = _log_gauss(k, mf[i, j, 0], mf[i, j, 1], mf[i, j, 2], mf[i, j, 3], xi)
+                w[_R_GL, base + j] = a
+                w[_R_GU, base + j] = b
                 if b > m:
                     m = b
-        for j in range(nmax):
-            if kinds[i, j] >= 0:
-                gl[base + j] = math.exp(gl[base + j] - m)
-                gu[base + j] = math.exp(gu[base + j] - m)
+        if m == -np.inf:
+            # No set of this input covers x (trapezoids): nothing fires.
+            for j in range(nmax):
+                w[_R_GL, base + j] = 0.0
+                w[_R_GU, base + j] = 0.0
+        else:
+            for j in range(nmax):
+                if kinds[i, j] >= 0:
+                    w[_R_GL, base + j] = math.exp(w[_R_GL, base + j] - m)
+                    w[_R_GU, base + j] = math.exp(w[_R_GU, base + j] - m)
         log_scale += m
     return log_scale
 
 
 @_helper
 def _log_firing(xv, xo, kinds, mf, rules, w, fl, fh):
-    """Firing from per-rule log sums, scaled by the largest upper firing; returns the log scale.
+    """Firing of an explicit rule list from per-rule sums of log grades; returns the log scale.
 
-    The rare path for explicit rule lists whose scaled products still underflow.
+    Every firing is divided by the largest upper firing over the rules, so that the lower firing
+    keeps every bit it has relative to it (scaling by the largest grade of each input, over sets
+    no rule may use, could underflow it).
     """
+    p = kinds.shape[0]
+    nmax = kinds.shape[1]
+    off = p * nmax
     M = rules.shape[0]
-    p = rules.shape[1]
+    for i in range(p):
+        for j in range(nmax):
+            if kinds[i, j] >= 0:
+                a, b = _set_log_grades(kinds, mf, i, j, xv[xo + i])
+                w[_R_GL, i * nmax + j] = a
+                w[_R_GU, i * nmax + j] = b
     lmax = -np.inf
     for r in range(M):
         sl = 0.0
         su = 0.0
         for i in range(p):
-            j = rules[r, i]
-            a, b = _log_grades(kinds[i, j], mf[i, j, 0], mf[i, j, 1], mf[i, j, 2], mf[i, j, 3],
-                               xv[xo + i])
-            sl += a
-            su += b
-        w[fl + r] = sl
-        w[fh + r] = su
+            idx = i * nmax + rules[r, i]
+            sl += w[_R_GL, idx]
+            su += w[_R_GU, idx]
+        w[fl, r] = sl
+        w[fh, r] = su
         if su > lmax:
             lmax = su
+    if lmax == -np.inf:
+        for r in range(M):
+            w[fl, r] = 0.0
+            w[fh, r] = 0.0
+        return lmax
     for r in range(M):
-        w[fl + r] = math.exp(w[fl + r] - lmax)
-        w[fh + r] = math.exp(w[fh + r] - lmax)
+        w[fl, r] = math.exp(w[fl, r] - lmax)
+        w[fh, r] = math.exp(w[fh, r] - lmax)
     return lmax
 
 
-@_helper
+@_inline
 def _grid_products(kinds, rules, w, fl, fh, iw, io):
     """Products of a full grid in C order (last input fastest), one multiply per rule.
 
     Every row of ``rules`` is verified on the way and False is returned at the first row that is
-    not the grid's (the caller then takes the general loop), so any rule list stays correct.
-    p <= 3 runs on registers; larger p uses an odometer in ``iw[io:io + 2p]``.
+    not the grid's (the caller then takes the general path), so any rule list stays correct.
+    p <= 3 runs on registers; larger p uses an odometer in int rows ``io`` and ``io + 1``.
     """
     p = kinds.shape[0]
     nmax = kinds.shape[1]
@@ -251,8 +335,8 @@ def _grid_products(kinds, rules, w, fl, fh, iw, io):
         for j in range(nmax):
             if kinds[i, j] >= 0:
                 n += 1
-        iw[io + p + i] = n
-        iw[io + i] = 0
+        iw[io + 1, i] = n
+        iw[io, i] = 0
         total *= n
     if total != M:
         return False
@@ -260,114 +344,89 @@ def _grid_products(kinds, rules, w, fl, fh, iw, io):
         for r in range(M):
             if rules[r, 0] != r:
                 return False
-            w[fl + r] = w[r]
-            w[fh + r] = w[off + r]
+            w[fl, r] = w[_R_GL, r]
+            w[fh, r] = w[_R_GU, r]
         return True
     if p == 2:
-        n0 = iw[io + 2]
-        n1 = iw[io + 3]
+        n0 = iw[io + 1, 0]
+        n1 = iw[io + 1, 1]
         r = 0
         for a in range(n0):
-            la = w[a]
-            ua = w[off + a]
+            la = w[_R_GL, a]
+            ua = w[_R_GU, a]
             for b in range(n1):
                 if rules[r, 0] != a or rules[r, 1] != b:
                     return False
-                w[fl + r] = la * w[nmax + b]
-                w[fh + r] = ua * w[off + nmax + b]
+                w[fl, r] = la * w[_R_GL, nmax + b]
+                w[fh, r] = ua * w[_R_GU, nmax + b]
                 r += 1
         return True
     if p == 3:
-        n0 = iw[io + 3]
-        n1 = iw[io + 4]
-        n2 = iw[io + 5]
-        gl = w[:off]
-        gu = w[off:2 * off]
-        fv = w[fl:fl + M]
-        hv = w[fh:fh + M]
+        n0 = iw[io + 1, 0]
+        n1 = iw[io + 1, 1]
+        n2 = iw[io + 1, 2]
         r = 0
         for a in range(n0):
-            la = gl[a]
-            ua = gu[a]
+            la = w[_R_GL, a]
+            ua = w[_R_GU, a]
             for b in range(n1):
-                lab = la * gl[nmax + b]
-                uab = ua * gu[nmax + b]
+                lab = la * w[_R_GL, nmax + b]
+                uab = ua * w[_R_GU, nmax + b]
                 for c in range(n2):
                     if rules[r, 0] != a or rules[r, 1] != b or rules[r, 2] != c:
                         return False
-                    fv[r] = lab * gl[2 * nmax + c]
-                    hv[r] = uab * gu[2 * nmax + c]
+                    w[fl, r] = lab * w[_R_GL, 2 * nmax + c]
+                    w[fh, r] = uab * w[_R_GU, 2 * nmax + c]
                     r += 1
         return True
     # p > 3: odometer over the first p - 1 inputs, registers for the last one.
     last = p - 1
-    nl = iw[io + p + last]
+    nl = iw[io + 1, last]
     lbase = last * nmax
     r = 0
     while True:
         pl = 1.0
         pu = 1.0
         for i in range(last):
-            idx = i * nmax + iw[io + i]
-            pl *= w[idx]
-            pu *= w[off + idx]
+            idx = i * nmax + iw[io, i]
+            pl *= w[_R_GL, idx]
+            pu *= w[_R_GU, idx]
         for c in range(nl):
             for i in range(last):
-                if rules[r, i] != iw[io + i]:
+                if rules[r, i] != iw[io, i]:
                     return False
             if rules[r, last] != c:
                 return False
-            w[fl + r] = pl * w[lbase + c]
-            w[fh + r] = pu * w[off + lbase + c]
+            w[fl, r] = pl * w[_R_GL, lbase + c]
+            w[fh, r] = pu * w[_R_GU, lbase + c]
             r += 1
         i = last - 1
         while i >= 0:
-            iw[io + i] += 1
-            if iw[io + i] < iw[io + p + i]:
+            iw[io, i] += 1
+            if iw[io, i] < iw[io + 1, i]:
                 break
-            iw[io + i] = 0
+            iw[io, i] = 0
             i -= 1
         if i < 0:
             return True
 
 
-@_helper
+@_inline
 def _firing_scaled_into(xv, xo, kinds, mf, rules, w, fl, fh, iw, io):
-    """Scaled firing interval in rule order (product t-norm) at ``w[fl:]``, ``w[fh:]``.
+    """Firing interval divided by the largest upper firing, in rule order, at ``w[fl:]``, ``w[fh:]``.
 
     Uses ``w[0:2 p nmax]`` for the grades. Returns the log scale removed: true firing =
     scaled * exp(log_scale).
     """
-    p = kinds.shape[0]
-    nmax = kinds.shape[1]
-    off = p * nmax
     log_scale = _scaled_grades(xv, xo, kinds, mf, w)
-    M = rules.shape[0]
+    # A grid holds the rule built from every input's largest upper grade: the per-input scaling
+    # is then exactly the division by the largest upper firing.
     if _grid_products(kinds, rules, w, fl, fh, iw, io):
-        # A grid holds the rule built from every input's largest upper grade, firing 1 after the
-        # scaling, so its upper firing cannot all underflow.
         return log_scale
-    if True:
-        for r in range(M):
-            f1 = 1.0
-            f2 = 1.0
-            for i in range(p):
-                idx = i * nmax + rules[r, i]
-                f1 *= w[idx]
-                f2 *= w[off + idx]
-            w[fl + r] = f1
-            w[fh + r] = f2
-    fmax = 0.0
-    for r in range(M):
-        fmax = max(fmax, w[fh + r])
-    if not fmax > 1e-200:
-        # An explicit rule list without the rule at scale 1, far from the sets: redo the firing in
-        # the log domain, so that the largest upper firing is 1 and 1/sum(f) cannot overflow.
-        log_scale = _log_firing(xv, xo, kinds, mf, rules, w, fl, fh)
-    return log_scale
+    return _log_firing(xv, xo, kinds, mf, rules, w, fl, fh)
 
 
-@njit(cache=True, error_model="numpy", fastmath=False)
+@njit(cache=True, error_model="numpy")
 def firing_interval(x, kinds, mf, rules, f_lo, f_hi):
     """Firing interval ``[f_lo, f_hi]`` of every rule: products of lower and upper grades.
 
@@ -376,8 +435,11 @@ def firing_interval(x, kinds, mf, rules, f_lo, f_hi):
     Parameters
     ----------
     x : float64 (p,)
-    kinds, mf, rules : packed system (see module docstring)
-    f_lo, f_hi : float64 (M,), written
+        One input vector.
+    kinds, mf, rules : arrays
+        Packed system (see the module docstring).
+    f_lo, f_hi : float64 (M,)
+        Written.
     """
     p = kinds.shape[0]
     nmax = kinds.shape[1]
@@ -396,23 +458,32 @@ def firing_interval(x, kinds, mf, rules, f_lo, f_hi):
         f_hi[r] = f2
 
 
-@njit(cache=True, error_model="numpy", fastmath=False)
+@njit(cache=True, error_model="numpy")
 def firing_interval_scaled(x, kinds, mf, rules, f_lo, f_hi):
-    """Firing interval divided by a common factor so that it cannot all underflow.
+    """Firing interval divided by the largest upper firing, so that it cannot all underflow.
 
-    Returns ``log_scale`` with ``true firing = f * exp(log_scale)``. Type reduction is invariant to
-    the common factor; this is the firing that :func:`it2_output` reduces.
+    Parameters
+    ----------
+    x : float64 (p,)
+        One input vector.
+    kinds, mf, rules : arrays
+        Packed system (see the module docstring).
+    f_lo, f_hi : float64 (M,)
+        Written; the largest ``f_hi`` is 1 (all 0 when no rule fires at all).
+
+    Returns
+    -------
+    log_scale : float
+        ``true firing = f * exp(log_scale)``. Type reduction is invariant to the common factor;
+        this is the firing that :func:`it2_output` reduces.
     """
-    p = kinds.shape[0]
-    nmax = kinds.shape[1]
     M = rules.shape[0]
-    G = 2 * p * nmax
-    w = np.empty(G + 2 * M)
-    iw = np.empty(2 * p, np.int64)
-    s = _firing_scaled_into(x, 0, kinds, mf, rules, w, G, G + M, iw, 0)
+    w = np.empty((N_WORK_ROWS, _work_width(kinds.shape[0], kinds.shape[1], M)))
+    iw = w.view(np.int64)
+    s = _firing_scaled_into(x, 0, kinds, mf, rules, w, _R_FL, _R_FH, iw, _R_ODO)
     for r in range(M):
-        f_lo[r] = w[G + r]
-        f_hi[r] = w[G + M + r]
+        f_lo[r] = w[_R_FL, r]
+        f_hi[r] = w[_R_FH, r]
     return s
 
 
@@ -420,7 +491,7 @@ def firing_interval_scaled(x, kinds, mf, rules, f_lo, f_hi):
 # Sorting and preparation
 # --------------------------------------------------------------------------------------------
 
-@_helper
+@_inline
 def _sort_theta(theta, w, ts, iw, order, ws, io):
     """Stable ascending sort into ``w[ts:ts+M]`` (values) and ``iw[order:order+M]`` (permutation).
 
@@ -429,22 +500,18 @@ def _sort_theta(theta, w, ts, iw, order, ws, io):
     """
     M = theta.shape[0]
     if M <= _INSERTION_SORT_MAX:
-        # Views are free here (no reference counting) and let LLVM drop the negative-index
-        # wraparound checks in the inner loop.
-        tv = w[ts:ts + M]
-        ov = iw[order:order + M]
         for i in range(M):
             v = theta[i]
             j = i
             while j > 0:
-                u = tv[j - 1]
+                u = w[ts, j - 1]
                 if not u > v:
                     break
-                tv[j] = u
-                ov[j] = ov[j - 1]
+                w[ts, j] = u
+                iw[order, j] = iw[order, j - 1]
                 j -= 1
-            tv[j] = v
-            ov[j] = i
+            w[ts, j] = v
+            iw[order, j] = i
         return
     # Insertion-sort runs of _INSERTION_SORT_MAX, then merge runs pairwise (stable: ties take the
     # left run first).
@@ -454,12 +521,12 @@ def _sort_theta(theta, w, ts, iw, order, ws, io):
         for i in range(s, e):
             v = theta[i]
             j = i - 1
-            while j >= s and w[ts + j] > v:
-                w[ts + j + 1] = w[ts + j]
-                iw[order + j + 1] = iw[order + j]
+            while j >= s and w[ts, j] > v:
+                w[ts, j + 1] = w[ts, j]
+                iw[order, j + 1] = iw[order, j]
                 j -= 1
-            w[ts + j + 1] = v
-            iw[order + j + 1] = i
+            w[ts, j + 1] = v
+            iw[order, j + 1] = i
     src_v = ts
     src_i = order
     dst_v = ws
@@ -473,13 +540,13 @@ def _sort_theta(theta, w, ts, iw, order, ws, io):
             a = lo
             b = mid
             for k in range(lo, hi):
-                if a < mid and (b >= hi or w[src_v + a] <= w[src_v + b]):
-                    w[dst_v + k] = w[src_v + a]
-                    iw[dst_i + k] = iw[src_i + a]
+                if a < mid and (b >= hi or w[src_v, a] <= w[src_v, b]):
+                    w[dst_v, k] = w[src_v, a]
+                    iw[dst_i, k] = iw[src_i, a]
                     a += 1
                 else:
-                    w[dst_v + k] = w[src_v + b]
-                    iw[dst_i + k] = iw[src_i + b]
+                    w[dst_v, k] = w[src_v, b]
+                    iw[dst_i, k] = iw[src_i, b]
                     b += 1
         src_v, dst_v = dst_v, src_v
         src_i, dst_i = dst_i, src_i
@@ -487,40 +554,56 @@ def _sort_theta(theta, w, ts, iw, order, ws, io):
         width *= 2
     if not src_in_w:
         for k in range(M):
-            w[ts + k] = w[ws + k]
-            iw[order + k] = iw[io + k]
+            w[ts, k] = w[ws, k]
+            iw[order, k] = iw[io, k]
 
 
-@_helper
+@_inline
 def _needs_sort(method):
     return method == METHOD_EXACT or method == METHOD_KM or method == METHOD_EKM \
         or method == METHOD_EIASC
 
 
-@_helper
+@_inline
 def _order_for(theta, method, w, ts, iw, order, ws, io):
     """Sorted ``theta`` for the exact methods; the identity for the approximations.
 
+    The exact methods get ``theta`` scaled by 2^-e (exact) so that its largest magnitude is in
+    [0.5, 1); e is returned (0 for the approximations) and the outputs are scaled back by 2^e.
     ``w[ws:ws+M]`` and ``iw[io:io+M]`` are scratch for the merge sort of large M.
     """
     M = theta.shape[0]
-    if _needs_sort(method):
-        _sort_theta(theta, w, ts, iw, order, ws, io)
-    else:
+    if not _needs_sort(method):
         for k in range(M):
-            iw[order + k] = k
-            w[ts + k] = theta[k]
+            iw[order, k] = k
+            w[ts, k] = theta[k]
+        return 0
+    _sort_theta(theta, w, ts, iw, order, ws, io)
+    big = max(abs(w[ts, 0]), abs(w[ts, M - 1]))
+    if not (big > 0.0 and big < np.inf):
+        return 0
+    e = math.frexp(big)[1]
+    if e != 0:
+        if abs(e) <= 1000:
+            s = math.ldexp(1.0, -e)
+            for k in range(M):
+                w[ts, k] *= s
+        else:
+            # 2^-e itself is out of range: scale each value.
+            for k in range(M):
+                w[ts, k] = math.ldexp(w[ts, k], -e)
+    return e
 
 
-@_helper
+@_inline
 def _gather(M, w, fl, fh, ls, us, iw, order):
     for k in range(M):
-        r = iw[order + k]
-        w[ls + k] = w[fl + r]
-        w[us + k] = w[fh + r]
+        r = iw[order, k]
+        w[ls, k] = w[fl, r]
+        w[us, k] = w[fh, r]
 
 
-@_helper
+@_inline
 def _fix_degenerate(M, w, ls, us):
     """Apply the underflow fallbacks in place; True when lower firing now equals upper firing.
 
@@ -529,88 +612,89 @@ def _fix_degenerate(M, w, ls, us):
     slo = 0.0
     shi = 0.0
     for k in range(M):
-        slo += w[ls + k]
-        shi += w[us + k]
+        slo += w[ls, k]
+        shi += w[us, k]
     if shi == 0.0:
         # No rule fires at all: treat every rule as fully fired (a uniform phi).
         for k in range(M):
-            w[ls + k] = 1.0
-            w[us + k] = 1.0
+            w[ls, k] = 1.0
+            w[us, k] = 1.0
         return True
     if slo == 0.0:
-        # Lower firing underflowed everywhere: fall back to the upper firing (SPEC 3).
+        # Lower firing underflowed everywhere: fall back to the upper firing.
         for k in range(M):
-            w[ls + k] = w[us + k]
+            w[ls, k] = w[us, k]
         return True
     return False
+
+
+@_inline
+def _sum_lower(M, w, ls):
+    s = 0.0
+    for k in range(M):
+        s += w[ls, k]
+    return s
 
 
 # --------------------------------------------------------------------------------------------
 # Switch points on sorted data: w[ts:] ascending, w[ls:] <= w[us:] in the same order
 # --------------------------------------------------------------------------------------------
 
-@_helper
+@_inline
 def _switch_exact(M, w, ts, ls, us, sfx, fl, fh, iw, order, gather):
     """All M+1 candidate switch points by prefix and suffix sums; the exact minimiser/maximiser.
 
     Only boundaries between distinct ``theta`` values are candidates: inside a tie group the
     weighted average is monotone in the group's total weight, so its extremum is at an end.
-    Candidates are compared as fractions by cross-multiplication (denominators are > 0) unless
-    the firing is so small that the products could underflow, and the first best one is kept. With ``gather`` the firing is first gathered from rule order
-    (``w[fl:]``, ``w[fh:]``) into sorted order. Returns (k_l, k_r, n_l, d_l, n_r, d_r).
+    Candidates are compared as fractions by cross-multiplication (denominators are > 0) when the
+    total lower firing is at least 2^-500, and by division otherwise (the caller then checks the
+    switch point with rescaled sums); the first best one is kept. With ``gather`` the firing is
+    first gathered from rule order (``w[fl:]``, ``w[fh:]``) into sorted order.
+    Returns (k_l, k_r, n_l, d_l, n_r, d_r).
     """
-    n1 = M + 1
-    # Views are free in these helpers and let LLVM drop the negative-index wraparound checks.
-    tv = w[ts:ts + M]
-    lv = w[ls:ls + M]
-    uv = w[us:us + M]
-    sa = w[sfx:sfx + n1]
-    sb = w[sfx + n1:sfx + 2 * n1]
-    sc = w[sfx + 2 * n1:sfx + 3 * n1]
-    sd = w[sfx + 3 * n1:sfx + 4 * n1]
+    sa = sfx
+    sb = sfx + 1
+    sc = sfx + 2
+    sd = sfx + 3
     a = 0.0
     b = 0.0
     c = 0.0
     d = 0.0
-    sa[M] = 0.0
-    sb[M] = 0.0
-    sc[M] = 0.0
-    sd[M] = 0.0
+    w[sa, M] = 0.0
+    w[sb, M] = 0.0
+    w[sc, M] = 0.0
+    w[sd, M] = 0.0
     if gather:
-        fv = w[fl:fl + M]
-        hv = w[fh:fh + M]
-        ov = iw[order:order + M]
         for k in range(M - 1, -1, -1):
-            r = ov[k]
-            lo = fv[r]
-            hi = hv[r]
-            lv[k] = lo
-            uv[k] = hi
-            t = tv[k]
+            r = iw[order, k]
+            lo = w[fl, r]
+            hi = w[fh, r]
+            w[ls, k] = lo
+            w[us, k] = hi
+            t = w[ts, k]
             a += lo * t
             b += lo
             c += hi * t
             d += hi
-            sa[k] = a
-            sb[k] = b
-            sc[k] = c
-            sd[k] = d
+            w[sa, k] = a
+            w[sb, k] = b
+            w[sc, k] = c
+            w[sd, k] = d
     else:
         for k in range(M - 1, -1, -1):
-            lo = lv[k]
-            hi = uv[k]
-            t = tv[k]
+            lo = w[ls, k]
+            hi = w[us, k]
+            t = w[ts, k]
             a += lo * t
             b += lo
             c += hi * t
             d += hi
-            sa[k] = a
-            sb[k] = b
-            sc[k] = c
-            sd[k] = d
-    # Every denominator is >= sum(f_lo) = b (f_lo <= f_hi). Above 1e-100 the fractions can be
-    # compared by cross-multiplication without underflow; below, divide.
-    cross = b > 1e-100
+            w[sa, k] = a
+            w[sb, k] = b
+            w[sc, k] = c
+            w[sd, k] = d
+    # Every denominator is >= sum(f_lo) = b (f_lo <= f_hi).
+    cross = b >= _FAST_MIN
     # k = 0: y_l with all lower firing, y_r with all upper firing.
     nl_best = a
     dl_best = b
@@ -623,18 +707,18 @@ def _switch_exact(M, w, ts, ls, us, sfx, fl, fh, iw, order, gather):
     pl_t = 0.0
     pl = 0.0
     for k in range(1, M + 1):
-        t = tv[k - 1]
-        hi = uv[k - 1]
-        lo = lv[k - 1]
+        t = w[ts, k - 1]
+        hi = w[us, k - 1]
+        lo = w[ls, k - 1]
         pu_t += hi * t
         pu += hi
         pl_t += lo * t
         pl += lo
-        if k == M or t < tv[k]:
-            nl = pu_t + sa[k]
-            dl = pu + sb[k]
-            nr = pl_t + sc[k]
-            dr = pl + sd[k]
+        if k == M or t < w[ts, k]:
+            nl = pu_t + w[sa, k]
+            dl = pu + w[sb, k]
+            nr = pl_t + w[sc, k]
+            dr = pl + w[sd, k]
             if cross:
                 better_l = nl * dl_best < nl_best * dl
                 better_r = nr * dr_best > nr_best * dr
@@ -652,113 +736,140 @@ def _switch_exact(M, w, ts, ls, us, sfx, fl, fh, iw, order, gather):
     return kl, kr, nl_best, dl_best, nr_best, dr_best
 
 
-@_helper
-def _value_left(M, w, ts, ls, us, k):
+@_inline
+def _value(M, w, ts, lo_below, hi_below, k, left):
+    """Weighted average at switch point k: y_l (``left``) or y_r; plain sums."""
     n = 0.0
     d = 0.0
-    for i in range(M):
-        f = w[us + i] if i < k else w[ls + i]
-        n += f * w[ts + i]
+    below = hi_below if left else lo_below
+    above = lo_below if left else hi_below
+    for i in range(k):
+        f = w[below, i]
+        n += f * w[ts, i]
+        d += f
+    for i in range(k, M):
+        f = w[above, i]
+        n += f * w[ts, i]
         d += f
     return n / d
 
 
-@_helper
-def _value_right(M, w, ts, ls, us, k):
-    n = 0.0
-    d = 0.0
-    for i in range(M):
-        f = w[ls + i] if i < k else w[us + i]
-        n += f * w[ts + i]
-        d += f
-    return n / d
-
-
-@_helper
+@_inline
 def _count_le(M, w, ts, y):
     """Number of sorted theta <= y (the KM switch point for the current estimate)."""
     lo = 0
     hi = M
     while lo < hi:
         mid = (lo + hi) >> 1
-        if w[ts + mid] <= y:
+        if w[ts, mid] <= y:
             lo = mid + 1
         else:
             hi = mid
     return lo
 
 
-@_helper
-def _count_lt(M, w, ts, y):
-    """Number of sorted theta < y."""
-    lo = 0
-    hi = M
-    while lo < hi:
-        mid = (lo + hi) >> 1
-        if w[ts + mid] < y:
-            lo = mid + 1
-        else:
-            hi = mid
-    return lo
-
-
-@_helper
+@_inline
 def _clamp_hull(M, w, ts, y):
     """A weighted average lies in [theta_min, theta_max]; undo rounding that leaves it."""
-    return min(max(y, w[ts]), w[ts + M - 1])
+    return min(max(y, w[ts, 0]), w[ts, M - 1])
 
 
 @_helper
-def _polish(M, w, ts, ls, us, k, left):
-    """KM fixed-point iterations from switch point ``k`` that stay exact in floating point.
+def _side_sums(M, w, ts, below, above, k, tau, rescale):
+    """P = sum_{i<k} f_i (tau - theta_i) and N = sum_{i>=k} f_i (theta_i - tau).
 
-    The switch point consistent with the estimate y is #(theta <= y). When y is exactly equal to
-    a theta (rounding makes that common when one firing swamps another, or under ties), both ends
-    of that tie group are consistent: both are evaluated and the better kept (the lower on a tie,
-    which also makes the choice canonical). Iterations stop when the switch point repeats; the
-    best switch point visited is returned, so rounding cannot make it cycle to a worse one.
+    ``f`` is ``w[below:]`` below the switch point and ``w[above:]`` from it on. The caller picks
+    ``tau`` between the two sides, so every term is >= 0 and both sums are exact to a few ulps;
+    sign(P - N) = sign(tau - y(k)) then holds whenever it is not a near-tie. With ``rescale``
+    every weight is first multiplied by the power of two that brings the largest one to [0.5, 1),
+    so that subnormal weights keep their bits.
     """
-    y = _value_left(M, w, ts, ls, us, k) if left else _value_right(M, w, ts, ls, us, k)
-    best_k = k
-    best_y = y
-    for _ in range(M + 2):
-        yc = _clamp_hull(M, w, ts, y)
-        klo = _count_lt(M, w, ts, yc)
-        khi = _count_le(M, w, ts, yc)
-        if klo == khi:
-            k2 = klo
-            y2 = _value_left(M, w, ts, ls, us, k2) if left else _value_right(M, w, ts, ls, us, k2)
-        elif left:
-            vlo = _value_left(M, w, ts, ls, us, klo)
-            vhi = _value_left(M, w, ts, ls, us, khi)
-            k2, y2 = (khi, vhi) if vhi < vlo else (klo, vlo)
-        else:
-            vlo = _value_right(M, w, ts, ls, us, klo)
-            vhi = _value_right(M, w, ts, ls, us, khi)
-            k2, y2 = (khi, vhi) if vhi > vlo else (klo, vlo)
-        if (y2 < best_y) if left else (y2 > best_y):
-            best_k = k2
-            best_y = y2
-        elif y2 == best_y and k2 < best_k:
-            best_k = k2
-        if k2 == k:
+    if rescale:
+        m = 0.0
+        for i in range(k):
+            m = max(m, w[below, i])
+        for i in range(k, M):
+            m = max(m, w[above, i])
+        if m > 0.0:
+            ex = -math.frexp(m)[1]
+            P = 0.0
+            N = 0.0
+            for i in range(k):
+                P += math.ldexp(w[below, i], ex) * (tau - w[ts, i])
+            for i in range(k, M):
+                N += math.ldexp(w[above, i], ex) * (w[ts, i] - tau)
+            return P, N
+    P = 0.0
+    N = 0.0
+    for i in range(k):
+        P += w[below, i] * (tau - w[ts, i])
+    for i in range(k, M):
+        N += w[above, i] * (w[ts, i] - tau)
+    return P, N
+
+
+@_helper
+def _settle(M, w, ts, ls, us, k, left, rescale):
+    """The switch point where theta_k <= y(k) <= theta_k+1, reached from ``k`` by single steps.
+
+    y_l(k) (``left``) and y_r(k) are unimodal in k, and at a boundary between tie groups both
+    move towards the better value exactly when the neighbouring group's theta lies on the other
+    side of y(k). That is decided by sign(P - N) of :func:`_side_sums` — sums of non-negative
+    terms — instead of comparing a rounded y(k) with theta, which goes wrong by one ulp when y(k)
+    sits on a consequent (one rule's firing swamping the others'). Moves down also on equality,
+    so that the lowest of equal switch points is kept.
+    """
+    below = us if left else ls
+    above = ls if left else us
+    # Start at a boundary between distinct theta (the start of k's tie group).
+    while k > 0 and k < M and w[ts, k - 1] == w[ts, k]:
+        k -= 1
+    moved = False
+    while k > 0:
+        tau = w[ts, k - 1]
+        P, N = _side_sums(M, w, ts, below, above, k, tau, rescale)
+        if not P >= N:
             break
-        k = k2
-        y = y2
-    return best_k
+        k -= 1
+        while k > 0 and w[ts, k - 1] == tau:
+            k -= 1
+        moved = True
+    if moved:
+        return k
+    while k < M:
+        tau = w[ts, k]
+        P, N = _side_sums(M, w, ts, below, above, k, tau, rescale)
+        if not N > P:
+            break
+        k += 1
+        while k < M and w[ts, k] == tau:
+            k += 1
+    return k
 
 
 @_helper
 def _switch_km(M, w, ts, ls, us):
-    """Karnik–Mendel: start from the mean firing, iterate to the consistent switch point."""
+    """Karnik–Mendel: from the mean firing, iterate k <- #(theta <= y(k)) until k repeats."""
     n = 0.0
     d = 0.0
     for i in range(M):
-        f = 0.5 * (w[ls + i] + w[us + i])
-        n += f * w[ts + i]
+        f = 0.5 * (w[ls, i] + w[us, i])
+        n += f * w[ts, i]
         d += f
     k0 = _count_le(M, w, ts, _clamp_hull(M, w, ts, n / d))
-    return _polish(M, w, ts, ls, us, k0, True), _polish(M, w, ts, ls, us, k0, False)
+    kl = k0
+    for _ in range(M + 2):
+        k2 = _count_le(M, w, ts, _clamp_hull(M, w, ts, _value(M, w, ts, ls, us, kl, True)))
+        if k2 == kl:
+            break
+        kl = k2
+    kr = k0
+    for _ in range(M + 2):
+        k2 = _count_le(M, w, ts, _clamp_hull(M, w, ts, _value(M, w, ts, ls, us, kr, False)))
+        if k2 == kr:
+            break
+        kr = k2
+    return kl, kr
 
 
 @_helper
@@ -766,15 +877,15 @@ def _switch_ekm(M, w, ts, ls, us):
     """Enhanced KM (Wu and Mendel 2009): tuned start, incremental sums."""
     scale = 0.0
     for i in range(M):
-        scale += w[us + i]
+        scale += w[us, i]
     tiny = 1e-10 * scale
     # Left: rules below k use the upper firing.
     k = int(M / 2.4 + 0.5)
     a = 0.0
     b = 0.0
     for i in range(M):
-        f = w[us + i] if i < k else w[ls + i]
-        a += f * w[ts + i]
+        f = w[us, i] if i < k else w[ls, i]
+        a += f * w[ts, i]
         b += f
     y = a / b
     for _ in range(M + 2):
@@ -783,13 +894,13 @@ def _switch_ekm(M, w, ts, ls, us):
             break
         if k2 > k:
             for i in range(k, k2):
-                dd = w[us + i] - w[ls + i]
-                a += w[ts + i] * dd
+                dd = w[us, i] - w[ls, i]
+                a += w[ts, i] * dd
                 b += dd
         else:
             for i in range(k2, k):
-                dd = w[us + i] - w[ls + i]
-                a -= w[ts + i] * dd
+                dd = w[us, i] - w[ls, i]
+                a -= w[ts, i] * dd
                 b -= dd
         k = k2
         if not b > tiny:
@@ -797,8 +908,8 @@ def _switch_ekm(M, w, ts, ls, us):
             a = 0.0
             b = 0.0
             for i in range(M):
-                f = w[us + i] if i < k else w[ls + i]
-                a += f * w[ts + i]
+                f = w[us, i] if i < k else w[ls, i]
+                a += f * w[ts, i]
                 b += f
         y = a / b
     kl = k
@@ -807,8 +918,8 @@ def _switch_ekm(M, w, ts, ls, us):
     a = 0.0
     b = 0.0
     for i in range(M):
-        f = w[ls + i] if i < k else w[us + i]
-        a += f * w[ts + i]
+        f = w[ls, i] if i < k else w[us, i]
+        a += f * w[ts, i]
         b += f
     y = a / b
     for _ in range(M + 2):
@@ -817,26 +928,24 @@ def _switch_ekm(M, w, ts, ls, us):
             break
         if k2 > k:
             for i in range(k, k2):
-                dd = w[us + i] - w[ls + i]
-                a -= w[ts + i] * dd
+                dd = w[us, i] - w[ls, i]
+                a -= w[ts, i] * dd
                 b -= dd
         else:
             for i in range(k2, k):
-                dd = w[us + i] - w[ls + i]
-                a += w[ts + i] * dd
+                dd = w[us, i] - w[ls, i]
+                a += w[ts, i] * dd
                 b += dd
         k = k2
         if not b > tiny:
             a = 0.0
             b = 0.0
             for i in range(M):
-                f = w[ls + i] if i < k else w[us + i]
-                a += f * w[ts + i]
+                f = w[ls, i] if i < k else w[us, i]
+                a += f * w[ts, i]
                 b += f
         y = a / b
-    kr = k
-    # The incremental sums round; a final exact check settles ties and near-ties.
-    return _polish(M, w, ts, ls, us, kl, True), _polish(M, w, ts, ls, us, kr, False)
+    return kl, k
 
 
 @_helper
@@ -845,18 +954,18 @@ def _switch_eiasc(M, w, ts, ls, us):
     a0 = 0.0
     b0 = 0.0
     for i in range(M):
-        a0 += w[ls + i] * w[ts + i]
-        b0 += w[ls + i]
+        a0 += w[ls, i] * w[ts, i]
+        b0 += w[ls, i]
     # Left: move rules to the upper firing from the smallest theta up.
     a = a0
     b = b0
     k = 0
     while True:
-        dk = w[us + k] - w[ls + k]
-        a += w[ts + k] * dk
+        dk = w[us, k] - w[ls, k]
+        a += w[ts, k] * dk
         b += dk
         k += 1
-        if k >= M or a / b <= w[ts + k]:
+        if k >= M or a / b <= w[ts, k]:
             break
     kl = k
     # Right: move rules to the upper firing from the largest theta down.
@@ -865,70 +974,50 @@ def _switch_eiasc(M, w, ts, ls, us):
     k = M
     while True:
         k -= 1
-        dk = w[us + k] - w[ls + k]
-        a += w[ts + k] * dk
+        dk = w[us, k] - w[ls, k]
+        a += w[ts, k] * dk
         b += dk
-        if k <= 0 or a / b >= w[ts + k - 1]:
+        if k <= 0 or a / b >= w[ts, k - 1]:
             break
-    kr = k
-    # The incremental sums round; a final exact check settles ties and near-ties.
-    return _polish(M, w, ts, ls, us, kl, True), _polish(M, w, ts, ls, us, kr, False)
+    return kl, k
 
 
 # --------------------------------------------------------------------------------------------
 # Outputs and regressor
 # --------------------------------------------------------------------------------------------
 
-@_helper
-def _phi_divide(M, w, ts, ls, us, iw, order, kl, kr, dl, dr, phi, po):
-    y = 0.0
-    for k in range(M):
-        fl = w[us + k] if k < kl else w[ls + k]
-        fr = w[ls + k] if k < kr else w[us + k]
-        ph = 0.5 * (fl / dl) + 0.5 * (fr / dr)
-        phi[po + iw[order + k]] = ph
-        y += ph * w[ts + k]
-    return y
-
-
-@_helper
+@_inline
 def _phi_segments(M, w, ts, ls, us, iw, order, kl, kr, dl, dr, phi, po):
     """Write phi = (xi_l + xi_r)/2 (17) given the denominators D_l, D_r; returns theta^T phi.
 
     phi_k = cu us_k + cl ls_k with (cu, cl) constant on three segments of the sorted order.
     """
-    if not (dl > 1e-300 and dr > 1e-300):
-        # 1/(2D) would overflow for (sub)normal-tiny firing: divide instead.
-        return _phi_divide(M, w, ts, ls, us, iw, order, kl, kr, dl, dr, phi, po)
     il = 0.5 / dl
     ir = 0.5 / dr
-    tv = w[ts:ts + M]
-    lv = w[ls:ls + M]
-    uv = w[us:us + M]
-    ov = iw[order:order + M]
-    pv = phi[po:po + M]
+    # The batch kernels pass one flat phi for all rows; a row view here would be reference
+    # counted on every call.
     k1 = min(kl, kr)
     k2 = max(kl, kr)
     y = 0.0
     for k in range(k1):
-        ph = il * uv[k] + ir * lv[k]
-        pv[ov[k]] = ph
-        y += ph * tv[k]
+        ph = il * w[us, k] + ir * w[ls, k]
+        phi[po + iw[order, k]] = ph
+        y += ph * w[ts, k]
     c = il + ir
     if kl < kr:
         for k in range(k1, k2):
-            ph = c * lv[k]
-            pv[ov[k]] = ph
-            y += ph * tv[k]
+            ph = c * w[ls, k]
+            phi[po + iw[order, k]] = ph
+            y += ph * w[ts, k]
     else:
         for k in range(k1, k2):
-            ph = c * uv[k]
-            pv[ov[k]] = ph
-            y += ph * tv[k]
+            ph = c * w[us, k]
+            phi[po + iw[order, k]] = ph
+            y += ph * w[ts, k]
     for k in range(k2, M):
-        ph = il * lv[k] + ir * uv[k]
-        pv[ov[k]] = ph
-        y += ph * tv[k]
+        ph = il * w[ls, k] + ir * w[us, k]
+        phi[po + iw[order, k]] = ph
+        y += ph * w[ts, k]
     return y
 
 
@@ -938,35 +1027,72 @@ def _finish_switch(M, w, ts, ls, us, iw, order, kl, kr, phi, po):
     nl = 0.0
     dl = 0.0
     for k in range(kl):
-        nl += w[us + k] * w[ts + k]
-        dl += w[us + k]
+        nl += w[us, k] * w[ts, k]
+        dl += w[us, k]
     for k in range(kl, M):
-        nl += w[ls + k] * w[ts + k]
-        dl += w[ls + k]
+        nl += w[ls, k] * w[ts, k]
+        dl += w[ls, k]
     nr = 0.0
     dr = 0.0
     for k in range(kr):
-        nr += w[ls + k] * w[ts + k]
-        dr += w[ls + k]
+        nr += w[ls, k] * w[ts, k]
+        dr += w[ls, k]
     for k in range(kr, M):
-        nr += w[us + k] * w[ts + k]
-        dr += w[us + k]
+        nr += w[us, k] * w[ts, k]
+        dr += w[us, k]
     y = _phi_segments(M, w, ts, ls, us, iw, order, kl, kr, dl, dr, phi, po)
     return y, nl / dl, nr / dr
 
 
 @_helper
+def _scale_exponent(M, w, below, above, k):
+    """-e with 2^e just above the largest weight of switch point k (0 if all weights are 0)."""
+    m = 0.0
+    for i in range(k):
+        m = max(m, w[below, i])
+    for i in range(k, M):
+        m = max(m, w[above, i])
+    return -math.frexp(m)[1] if m > 0.0 else 0
+
+
+@_helper
+def _finish_rescaled(M, w, ts, ls, us, iw, order, kl, kr, phi, po):
+    """:func:`_finish_switch` with each side's weights scaled by a power of two (tiny firing)."""
+    el = _scale_exponent(M, w, us, ls, kl)
+    er = _scale_exponent(M, w, ls, us, kr)
+    nl = 0.0
+    dl = 0.0
+    nr = 0.0
+    dr = 0.0
+    for k in range(M):
+        f = math.ldexp(w[us, k] if k < kl else w[ls, k], el)
+        g = math.ldexp(w[ls, k] if k < kr else w[us, k], er)
+        nl += f * w[ts, k]
+        dl += f
+        nr += g * w[ts, k]
+        dr += g
+    y = 0.0
+    for k in range(M):
+        f = math.ldexp(w[us, k] if k < kl else w[ls, k], el)
+        g = math.ldexp(w[ls, k] if k < kr else w[us, k], er)
+        ph = 0.5 * (f / dl) + 0.5 * (g / dr)
+        phi[po + iw[order, k]] = ph
+        y += ph * w[ts, k]
+    return y, nl / dl, nr / dr
+
+
+@_inline
 def _finish_nie_tan(M, w, ts, ls, us, iw, order, phi, po):
     """Nie–Tan: the type-1 weighted average with the mean firing (l + u)/2."""
     s = 0.0
     for k in range(M):
-        s += w[ls + k] + w[us + k]
+        s += w[ls, k] + w[us, k]
     inv = 1.0 / s
     y = 0.0
     for k in range(M):
-        ph = (w[ls + k] + w[us + k]) * inv
-        phi[po + iw[order + k]] = ph
-        y += ph * w[ts + k]
+        ph = (w[ls, k] + w[us, k]) * inv
+        phi[po + iw[order, k]] = ph
+        y += ph * w[ts, k]
     return y
 
 
@@ -990,12 +1116,12 @@ def _wu_mendel_parts(M, w, ts, ls, us):
     i1 = 0
     iM = 0
     for k in range(1, M):
-        if w[ts + k] < w[ts + i1]:
+        if w[ts, k] < w[ts, i1]:
             i1 = k
-        if w[ts + k] > w[ts + iM]:
+        if w[ts, k] > w[ts, iM]:
             iM = k
-    t1 = w[ts + i1]
-    tM = w[ts + iM]
+    t1 = w[ts, i1]
+    tM = w[ts, iM]
     sl = 0.0
     su = 0.0
     nl = 0.0
@@ -1005,9 +1131,9 @@ def _wu_mendel_parts(M, w, ts, ls, us):
     C = 0.0
     D = 0.0
     for k in range(M):
-        lo = w[ls + k]
-        hi = w[us + k]
-        t = w[ts + k]
+        lo = w[ls, k]
+        hi = w[us, k]
+        t = w[ts, k]
         sl += lo
         su += hi
         nl += lo * t
@@ -1047,11 +1173,11 @@ def _wu_mendel_floor(M, w, ls, us):
     sl = 0.0
     su = 0.0
     for k in range(M):
-        sl += w[ls + k]
-        su += w[us + k]
+        sl += w[ls, k]
+        su += w[us, k]
     if sl <= _WM_LOWER_FLOOR * su:
         for k in range(M):
-            w[ls + k] = w[us + k]
+            w[ls, k] = w[us, k]
 
 
 @_helper
@@ -1082,14 +1208,14 @@ def _finish_wu_mendel(M, w, ts, ls, us, iw, order, phi, po):
     uM = 0.0
     for k in range(M):
         if k != i1:
-            l1 += w[ls + k]
-            u1 += w[us + k]
+            l1 += w[ls, k]
+            u1 += w[us, k]
         if k != iM:
-            lM += w[ls + k]
-            uM += w[us + k]
+            lM += w[ls, k]
+            uM += w[us, k]
     for k in range(M):
-        lo = w[ls + k] / sl
-        hi = w[us + k] / su
+        lo = w[ls, k] / sl
+        hi = w[us, k] / su
         dA = -l1 / sl if k == i1 else lo
         dC = -u1 / su if k == i1 else hi
         dB = uM / su if k == iM else -hi
@@ -1098,10 +1224,10 @@ def _finish_wu_mendel(M, w, ts, ls, us, iw, order, phi, po):
             # Only when all theta are equal (then G = H = 0 and all slopes vanish).
             dB = 0.0
             dD = 0.0
-        phi[po + iw[order + k]] = 0.5 * (lo + hi) + 0.25 * (hC * dC + hD * dD - gA * dA - gB * dB)
+        phi[po + iw[order, k]] = 0.5 * (lo + hi) + 0.25 * (hC * dC + hD * dD - gA * dA - gB * dB)
     y = 0.0
     for k in range(M):
-        y += phi[po + iw[order + k]] * w[ts + k]
+        y += phi[po + iw[order, k]] * w[ts, k]
     return y, y_l, y_r
 
 
@@ -1115,61 +1241,65 @@ def _reduce_prepared(M, w, ts, ls, us, sfx, iw, order, method, degenerate, phi, 
         _wu_mendel_floor(M, w, ls, us)
         y, yl, yr = _finish_wu_mendel(M, w, ts, ls, us, iw, order, phi, po)
         return y, yl, yr, SWITCH_NONE, SWITCH_NONE
-    if degenerate or w[ts] == w[ts + M - 1]:
+    # Tiny (positive) lower firing: every weighted average gets its own scale.
+    slow = not _sum_lower(M, w, ls) >= _FAST_MIN
+    if degenerate or w[ts, 0] == w[ts, M - 1]:
         # Every switch point gives the same value; pick the canonical one.
         kl = 0
         kr = 0
-    elif method == METHOD_EXACT:
-        kl, kr, _, _, _, _ = _switch_exact(M, w, ts, ls, us, sfx, 0, 0, iw, order, False)
-    elif method == METHOD_KM:
-        kl, kr = _switch_km(M, w, ts, ls, us)
-    elif method == METHOD_EKM:
-        kl, kr = _switch_ekm(M, w, ts, ls, us)
-    elif method == METHOD_EIASC:
-        kl, kr = _switch_eiasc(M, w, ts, ls, us)
     else:
-        raise ValueError("method must be one of METHOD_EXACT, METHOD_KM, METHOD_EKM, "
-                         "METHOD_EIASC, METHOD_NIE_TAN, METHOD_WU_MENDEL (0..5)")
-    y, yl, yr = _finish_switch(M, w, ts, ls, us, iw, order, kl, kr, phi, po)
+        if method == METHOD_EXACT:
+            kl, kr, _, _, _, _ = _switch_exact(M, w, ts, ls, us, sfx, 0, 0, iw, order, False)
+        elif method == METHOD_KM:
+            kl, kr = _switch_km(M, w, ts, ls, us)
+        elif method == METHOD_EKM:
+            kl, kr = _switch_ekm(M, w, ts, ls, us)
+        elif method == METHOD_EIASC:
+            kl, kr = _switch_eiasc(M, w, ts, ls, us)
+        else:
+            raise ValueError("method must be one of METHOD_EXACT, METHOD_KM, METHOD_EKM, "
+                             "METHOD_EIASC, METHOD_NIE_TAN, METHOD_WU_MENDEL (0..5)")
+        if slow or method != METHOD_EXACT:
+            kl = _settle(M, w, ts, ls, us, kl, True, slow)
+            kr = _settle(M, w, ts, ls, us, kr, False, slow)
+    if slow:
+        y, yl, yr = _finish_rescaled(M, w, ts, ls, us, iw, order, kl, kr, phi, po)
+    else:
+        y, yl, yr = _finish_switch(M, w, ts, ls, us, iw, order, kl, kr, phi, po)
     return y, yl, yr, kl, kr
 
 
-@_helper
-def _reduce(M, w, fl, fh, ts, ls, us, sfx, iw, order, method, phi, po):
-    """Type reduction of firing in rule order, ``theta`` already ordered for ``method``."""
-    if method == METHOD_EXACT and w[ts] < w[ts + M - 1]:
+@_inline
+def _reduce(M, w, fl, fh, ts, ls, us, sfx, iw, order, method, phi, po, te):
+    """Type reduction of firing in rule order, ``theta`` ordered (and scaled by 2^-te) for it."""
+    if method == METHOD_EXACT and w[ts, 0] < w[ts, M - 1]:
         # The gather into sorted order is fused into the suffix pass.
         kl, kr, nl, dl, nr, dr = _switch_exact(M, w, ts, ls, us, sfx, fl, fh, iw, order, True)
-        # The suffix sums at 0 are the totals: the fallbacks apply only if one of them is 0.
-        if w[sfx + M + 1] > 0.0 and w[sfx + 3 * (M + 1)] > 0.0:
+        # The suffix sum of the lower firing at 0 is its total: the fast path needs >= 2^-500.
+        if w[sfx + 1, 0] >= _FAST_MIN:
             y = _phi_segments(M, w, ts, ls, us, iw, order, kl, kr, dl, dr, phi, po)
-            return y, nl / dl, nr / dr, kl, kr
+            y, yl, yr = y, nl / dl, nr / dr
+        else:
+            degenerate = _fix_degenerate(M, w, ls, us)
+            y, yl, yr, kl, kr = _reduce_prepared(M, w, ts, ls, us, sfx, iw, order, method,
+                                                 degenerate, phi, po)
     else:
         _gather(M, w, fl, fh, ls, us, iw, order)
-    degenerate = _fix_degenerate(M, w, ls, us)
-    return _reduce_prepared(M, w, ts, ls, us, sfx, iw, order, method, degenerate, phi, po)
-
-
-@_helper
-def _layout(p, nmax, M):
-    """Offsets into the float scratch: grades, f_lo, f_hi, ts, ls, us, sfx, and its size.
-
-    The int scratch holds the sort order (M), merge-sort scratch (M), then the grid odometer (2p).
-    """
-    fl = 2 * p * nmax
-    fh = fl + M
-    ts = fh + M
-    ls = ts + M
-    us = ls + M
-    sfx = us + M
-    return fl, fh, ts, ls, us, sfx, sfx + 4 * (M + 1)
+        degenerate = _fix_degenerate(M, w, ls, us)
+        y, yl, yr, kl, kr = _reduce_prepared(M, w, ts, ls, us, sfx, iw, order, method,
+                                             degenerate, phi, po)
+    if te != 0:
+        y = math.ldexp(y, te)
+        yl = math.ldexp(yl, te)
+        yr = math.ldexp(yr, te)
+    return y, yl, yr, kl, kr
 
 
 # --------------------------------------------------------------------------------------------
 # Public kernels
 # --------------------------------------------------------------------------------------------
 
-@njit(cache=True, error_model="numpy", fastmath=False)
+@njit(cache=True, error_model="numpy")
 def type_reduce(theta, f_lo, f_hi, method, phi_out):
     """Centre-of-sets type reduction of given firing intervals.
 
@@ -1191,26 +1321,35 @@ def type_reduce(theta, f_lo, f_hi, method, phi_out):
         (:data:`SWITCH_NONE` for the approximations).
     """
     M = theta.shape[0]
-    fl, fh, ts, ls, us, sfx, size = _layout(0, 0, M)
-    w = np.empty(size)
-    iw = np.empty(2 * M, np.int64)
-    # Type reduction is invariant to a common factor: divide by the largest firing so that tiny
-    # (even subnormal) firing cannot overflow 1/sum(f).
+    w = np.empty((N_WORK_ROWS, M + 1))
+    iw = w.view(np.int64)
+    # Type reduction is invariant to a common factor: scale by a power of two that brings the
+    # largest firing to [0.5, 2]. Scaling up is exact, even for subnormal firing; scaling down
+    # (only for firing above 2, not a membership grade) could round subnormal values.
     fmax = 0.0
     for r in range(M):
         fmax = max(fmax, f_hi[r])
-    if not fmax > 0.0:
-        fmax = 1.0
+    ex = -math.frexp(fmax)[1] if fmax > 0.0 and fmax < np.inf else 0
+    if ex == -1 or ex == -2:
+        ex = 0
     for r in range(M):
-        w[fl + r] = f_lo[r] / fmax
-        w[fh + r] = f_hi[r] / fmax
-    _order_for(theta, method, w, ts, iw, 0, sfx, M)
-    return _reduce(M, w, fl, fh, ts, ls, us, sfx, iw, 0, method, phi_out, 0)
+        w[_R_FL, r] = math.ldexp(f_lo[r], ex)
+        w[_R_FH, r] = math.ldexp(f_hi[r], ex)
+    te = _order_for(theta, method, w, _R_TS, iw, _R_ORDER, _R_SA, _R_MERGE)
+    return _reduce(M, w, _R_FL, _R_FH, _R_TS, _R_LS, _R_US, _R_SA, iw, _R_ORDER, method,
+                   phi_out, 0, te)
 
 
-@njit(cache=True, error_model="numpy", fastmath=False)
+@njit(cache=True, error_model="numpy")
 def wu_mendel_bounds(theta, f_lo, f_hi):
     """Wu–Mendel (2002) uncertainty bounds of the type-reduced interval.
+
+    Parameters
+    ----------
+    theta : float64 (M,)
+        Consequent centroids.
+    f_lo, f_hi : float64 (M,)
+        Firing interval, ``0 <= f_lo <= f_hi``.
 
     Returns
     -------
@@ -1218,75 +1357,82 @@ def wu_mendel_bounds(theta, f_lo, f_hi):
         ``y_l_lower <= y_l <= y_l_upper`` and ``y_r_lower <= y_r <= y_r_upper``.
     """
     M = theta.shape[0]
-    w = np.empty(3 * M)
+    w = np.empty((3, M))
     fmax = 0.0
     for k in range(M):
         fmax = max(fmax, f_hi[k])
     if not fmax > 0.0:
         fmax = 1.0
     for k in range(M):
-        w[k] = theta[k]
-        w[M + k] = f_lo[k] / fmax
-        w[2 * M + k] = f_hi[k] / fmax
-    _fix_degenerate(M, w, M, 2 * M)
-    _wu_mendel_floor(M, w, M, 2 * M)
-    return _wu_mendel_bounds_at(M, w, 0, M, 2 * M)
+        w[0, k] = theta[k]
+        w[1, k] = f_lo[k] / fmax
+        w[2, k] = f_hi[k] / fmax
+    _fix_degenerate(M, w, 1, 2)
+    _wu_mendel_floor(M, w, 1, 2)
+    return _wu_mendel_bounds_at(M, w, 0, 1, 2)
 
 
-@_helper
-def _it2_into(x, kinds, mf, rules, theta, method, phi_out, w, iw):
-    p = kinds.shape[0]
-    nmax = kinds.shape[1]
+@_inline
+def _it2_into(x, kinds, mf, rules, theta, method, phi_out, work):
     M = rules.shape[0]
-    fl, fh, ts, ls, us, sfx, size = _layout(p, nmax, M)
-    _order_for(theta, method, w, ts, iw, 0, sfx, M)
-    _firing_scaled_into(x, 0, kinds, mf, rules, w, fl, fh, iw, 2 * M)
-    return _reduce(M, w, fl, fh, ts, ls, us, sfx, iw, 0, method, phi_out, 0)
+    W = _work_width(kinds.shape[0], kinds.shape[1], M)
+    if work.shape[0] < N_WORK_ROWS * W:
+        raise ValueError("work is too small: it needs it2_work_size(kinds, rules) = "
+                         "15 max(M + 1, p nmax) float64 words")
+    w = work[:N_WORK_ROWS * W].reshape(N_WORK_ROWS, W)
+    iw = w.view(np.int64)
+    te = _order_for(theta, method, w, _R_TS, iw, _R_ORDER, _R_SA, _R_MERGE)
+    _firing_scaled_into(x, 0, kinds, mf, rules, w, _R_FL, _R_FH, iw, _R_ODO)
+    return _reduce(M, w, _R_FL, _R_FH, _R_TS, _R_LS, _R_US, _R_SA, iw, _R_ORDER, method,
+                   phi_out, 0, te)
 
 
-@njit(cache=True, _nrt=False, error_model="numpy", fastmath=False)
-def it2_full(x, kinds, mf, rules, theta, method, phi_out):
-    """Full result for one input vector.
+@njit(cache=True, error_model="numpy")
+def it2_full(x, kinds, mf, rules, theta, method, phi_out, work=None):
+    """Full result for one input vector: y, [y_l, y_r], switch points and phi (17).
 
     Parameters
     ----------
     x : float64 (p,)
-    kinds, mf, rules : packed system (see module docstring)
+        One input vector.
+    kinds, mf, rules : arrays
+        Packed system (see the module docstring).
     theta : float64 (M,)
-    method : int, one of ``METHOD_*``
-    phi_out : float64 (M,), written with phi of equation (17)
+        Consequent centroids.
+    method : int
+        One of ``METHOD_*``.
+    phi_out : float64 (M,)
+        Written with phi of equation (17).
+    work : float64 (n,), optional
+        Caller-owned scratch, ``n >= it2_work_size(kinds, rules)``; contents are overwritten. With
+        it the call allocates nothing; without it, it allocates the scratch.
 
     Returns
     -------
     (y, y_l, y_r, k_l, k_r) : (float, float, float, int, int)
     """
-    p = kinds.shape[0]
-    M = rules.shape[0]
-    size = _layout(p, kinds.shape[1], M)[6]
-    ni = 2 * M + 2 * p
-    if size + ni <= _STACK_MAX_WORDS:
-        w = _stack_f64(size)
-        iw = _stack_i64(ni)
-        return _it2_into(x, kinds, mf, rules, theta, method, phi_out, w, iw)
-    raise ValueError("system too large for the single-input kernel's stack scratch "
-                     "(about 2900 rules); use it2_full_batch with one row")
+    if work is None:
+        w = np.empty(it2_work_size(kinds, rules))
+        return _it2_into(x, kinds, mf, rules, theta, method, phi_out, w)
+    return _it2_into(x, kinds, mf, rules, theta, method, phi_out, work)
 
 
-@njit(cache=True, _nrt=False, error_model="numpy", fastmath=False)
-def it2_output(x, kinds, mf, rules, theta, method, phi_out):
-    """Returns y (float) and writes the regressor phi (eq. 17) into phi_out.
+@njit(cache=True, error_model="numpy")
+def it2_output(x, kinds, mf, rules, theta, method, phi_out, work=None):
+    """Output y of equation (17) for one input vector; writes the regressor phi into phi_out.
 
-    No heap allocation and no reference counting for systems with up to about 2900 rules (the
-    scratch lives on the stack); larger systems raise ValueError (use the batch kernel).
+    The kernel the approximators (18) call inside the controller's right-hand side. With
+    ``work`` it neither allocates nor raises (for a valid method and a large enough ``work``).
 
     Parameters
     ----------
     x : float64 (p,)
         One input vector.
     kinds : int64 (p, nmax)
-        Kind of set j of input i (``KIND_UNCERTAIN_STD``, ``KIND_UNCERTAIN_MEAN``, ``KIND_NONE``).
-    mf : float64 (p, nmax, 4)
-        Kind 0: ``[c, c, s_lo, s_hi]``; kind 1: ``[c1, c2, s, s]``.
+        Kind of set j of input i (``KIND_UNCERTAIN_STD``, ``KIND_UNCERTAIN_MEAN``,
+        ``KIND_TRAPEZOID``, ``KIND_NONE``).
+    mf : float64 (p, nmax, N_MF_PARAMS)
+        Set parameters (module docstring).
     rules : int64 (M, p)
         The set index used by each input in each rule.
     theta : float64 (M,)
@@ -1295,42 +1441,43 @@ def it2_output(x, kinds, mf, rules, theta, method, phi_out):
         One of ``METHOD_*``.
     phi_out : float64 (M,)
         Output buffer for phi = (xi_l + xi_r)/2.
+    work : float64 (n,), optional
+        Caller-owned scratch, ``n >= it2_work_size(kinds, rules)`` = ``2 p nmax + 11 M + 2 p + 4``;
+        contents are overwritten. Without it every call allocates its scratch.
 
     Returns
     -------
     y : float
         ``theta^T phi`` = (y_l + y_r)/2, equation (17).
     """
-    p = kinds.shape[0]
-    M = rules.shape[0]
-    size = _layout(p, kinds.shape[1], M)[6]
-    ni = 2 * M + 2 * p
-    if size + ni <= _STACK_MAX_WORDS:
-        w = _stack_f64(size)
-        iw = _stack_i64(ni)
-        return _it2_into(x, kinds, mf, rules, theta, method, phi_out, w, iw)[0]
-    raise ValueError("system too large for the single-input kernel's stack scratch "
-                     "(about 2900 rules); use it2_output_batch with one row")
+    if work is None:
+        w = np.empty(it2_work_size(kinds, rules))
+        return _it2_into(x, kinds, mf, rules, theta, method, phi_out, w)[0]
+    return _it2_into(x, kinds, mf, rules, theta, method, phi_out, work)[0]
 
 
-@njit(cache=True, error_model="numpy", fastmath=False)
+@njit(cache=True, error_model="numpy")
 def _batch(X, kinds, mf, rules, theta, method, y_out, yl_out, yr_out, kl_out, kr_out, phi_out,
-           full):
+           full, per_row):
     B = X.shape[0]
     p = kinds.shape[0]
     nmax = kinds.shape[1]
     M = rules.shape[0]
-    fl, fh, ts, ls, us, sfx, size = _layout(p, nmax, M)
-    w = np.empty(size)
-    iw = np.empty(2 * M + 2 * p, np.int64)
-    # Flat views made once per batch (a row view per input would cost its reference counting).
+    w = np.empty((N_WORK_ROWS, _work_width(p, nmax, M)))
+    iw = w.view(np.int64)
+    # Flat views made once per batch.
     xv = np.ascontiguousarray(X).reshape(B * p)
     phi = phi_out.reshape(B * M)
-    # theta is the same for every row: sort it once.
-    _order_for(theta, method, w, ts, iw, 0, sfx, M)
+    te = 0
+    if not per_row:
+        # theta is the same for every row: sort it once.
+        te = _order_for(theta[0], method, w, _R_TS, iw, _R_ORDER, _R_SA, _R_MERGE)
     for b in range(B):
-        _firing_scaled_into(xv, b * p, kinds, mf, rules, w, fl, fh, iw, 2 * M)
-        y, yl, yr, kl, kr = _reduce(M, w, fl, fh, ts, ls, us, sfx, iw, 0, method, phi, b * M)
+        if per_row:
+            te = _order_for(theta[b], method, w, _R_TS, iw, _R_ORDER, _R_SA, _R_MERGE)
+        _firing_scaled_into(xv, b * p, kinds, mf, rules, w, _R_FL, _R_FH, iw, _R_ODO)
+        y, yl, yr, kl, kr = _reduce(M, w, _R_FL, _R_FH, _R_TS, _R_LS, _R_US, _R_SA, iw, _R_ORDER,
+                                    method, phi, b * M, te)
         y_out[b] = y
         if full:
             yl_out[b] = yl
@@ -1339,26 +1486,78 @@ def _batch(X, kinds, mf, rules, theta, method, y_out, yl_out, yr_out, kl_out, kr
             kr_out[b] = kr
 
 
-@njit(cache=True, error_model="numpy", fastmath=False)
+@njit(cache=True, error_model="numpy")
 def it2_output_batch(X, kinds, mf, rules, theta, method, y_out, phi_out):
     """Batch of inputs: y and phi for every row of ``X``; ``theta`` is sorted once.
 
     Parameters
     ----------
     X : float64 (B, p)
-    kinds, mf, rules, theta, method : as :func:`it2_output`
-    y_out : float64 (B,), written
-    phi_out : float64 (B, M) C-contiguous, written (row b is phi of equation (17) at ``X[b]``)
+        One input vector per row.
+    kinds, mf, rules : arrays
+        Packed system, as :func:`it2_output`.
+    theta : float64 (M,)
+        Consequent centroids.
+    method : int
+        One of ``METHOD_*``.
+    y_out : float64 (B,)
+        Written.
+    phi_out : float64 (B, M), C-contiguous
+        Written (row b is phi of equation (17) at ``X[b]``).
     """
     dummy_f = np.empty(0)
     dummy_i = np.empty(0, np.int64)
-    _batch(X, kinds, mf, rules, theta, method, y_out, dummy_f, dummy_f, dummy_i, dummy_i,
-           phi_out, False)
+    _batch(X, kinds, mf, rules, theta.reshape(1, -1), method, y_out, dummy_f, dummy_f, dummy_i,
+           dummy_i, phi_out, False, False)
 
 
-@njit(cache=True, error_model="numpy", fastmath=False)
+@njit(cache=True, error_model="numpy")
 def it2_full_batch(X, kinds, mf, rules, theta, method, y_out, yl_out, yr_out, kl_out, kr_out,
                    phi_out):
-    """Batch of inputs with the full result: y, y_l, y_r, k_l, k_r (all (B,)) and phi (B, M)."""
-    _batch(X, kinds, mf, rules, theta, method, y_out, yl_out, yr_out, kl_out, kr_out, phi_out,
-           True)
+    """Batch of inputs with the full result: y, y_l, y_r, k_l, k_r (all (B,)) and phi (B, M).
+
+    Parameters
+    ----------
+    X : float64 (B, p)
+        One input vector per row.
+    kinds, mf, rules : arrays
+        Packed system, as :func:`it2_output`.
+    theta : float64 (M,)
+        Consequent centroids, sorted once for the batch.
+    method : int
+        One of ``METHOD_*``.
+    y_out, yl_out, yr_out : float64 (B,)
+        Written with y, y_l, y_r.
+    kl_out, kr_out : int64 (B,)
+        Written with the switch points.
+    phi_out : float64 (B, M), C-contiguous
+        Written with phi of equation (17).
+    """
+    _batch(X, kinds, mf, rules, theta.reshape(1, -1), method, y_out, yl_out, yr_out, kl_out,
+           kr_out, phi_out, True, False)
+
+
+@njit(cache=True, error_model="numpy")
+def it2_full_batch_rows(X, kinds, mf, rules, theta_rows, method, y_out, yl_out, yr_out, kl_out,
+                        kr_out, phi_out):
+    """As :func:`it2_full_batch` with one ``theta`` per row (first-order TSK consequents).
+
+    Parameters
+    ----------
+    X : float64 (B, p)
+        One input vector per row.
+    kinds, mf, rules : arrays
+        Packed system, as :func:`it2_output`.
+    theta_rows : float64 (B, M), C-contiguous
+        Row b holds the consequents of every rule at ``X[b]``.
+    method : int
+        One of ``METHOD_*``.
+    y_out, yl_out, yr_out : float64 (B,)
+        Written with y, y_l, y_r.
+    kl_out, kr_out : int64 (B,)
+        Written with the switch points.
+    phi_out : float64 (B, M), C-contiguous
+        Written with phi of equation (17).
+    """
+    _batch(X, kinds, mf, rules, theta_rows, method, y_out, yl_out, yr_out, kl_out, kr_out,
+           phi_out, True, True)
