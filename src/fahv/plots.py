@@ -20,7 +20,7 @@ import numpy as np  # noqa: E402
 __all__ = ["paper_style", "figure_tracking", "figure_states", "save_figure",
            "figure_error_envelope", "figure_histograms", "SUBSTITUTE_NOTE"]
 
-SUBSTITUTE_NOTE = "model data: public curve fit + SUBSTITUTE canard and flexible coupling (SPEC 2.2)"
+SUBSTITUTE_NOTE = "model data: public curve fit + SUBSTITUTE canard and flexible coupling (docs/provenance.md)"
 
 _CASE_STYLE = {
     "nominal": dict(color="#1b4f9c", ls="-"),

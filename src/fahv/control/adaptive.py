@@ -1,4 +1,4 @@
-"""Sigma-modified adaptive laws (37), (39), (41), (43) as a compiled kernel (SPEC 4.5)."""
+"""Sigma-modified adaptive laws (37), (39), (41), (43) as a compiled kernel (docs/controller.md)."""
 
 from __future__ import annotations
 

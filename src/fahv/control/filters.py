@@ -1,8 +1,8 @@
 """Second-order linear filters: reference prefilters, command filters and the hdot differentiator.
 
 All three are omega_n^2 / (s^2 + 2 zeta omega_n s + omega_n^2) acting on an input u, with the filter
-output x and its derivative xdot as states (SPEC 4.4, 4.6): the derivative of a virtual control is
-taken from its filter, never differentiated analytically.
+output x and its derivative xdot as states (docs/controller.md, "Filters and initial states"): the
+derivative of a virtual control is taken from its filter, never differentiated analytically.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Control-oriented model (12)-(16) with nominal coefficients and the ganged canard (SPEC 4.1).
+"""Control-oriented model (12)-(16), nominal coefficients, ganged canard (docs/controller.md).
 
 These kernels give the known parts f_k, g_k of the control-oriented model, evaluated at the
 measured V, h and the estimates alpha_hat, gamma_hat. The parameter array is always the
@@ -24,7 +24,7 @@ __all__ = ["quasi_static_eta", "control_oriented_model", "control_gains", "contr
 
 @njit(cache=True)
 def quasi_static_eta(qS, alpha_hat, delta_e, delta_c, p):
-    """Static bending deflection eta_qs caused by the nominal generalized forces (ours, SPEC 4.1).
+    """Static bending deflection eta_qs from the nominal generalized forces (docs/controller.md).
 
     Solves omega_i^2 eta_i = qbar S (N_a2_i alpha^2 + N_a_i alpha + N_de_i delta_e + N_dc_i delta_c
     + N_0_i + N_eta_i . eta), a 3 x 3 linear system (Cramer's rule), for (eta1, eta2, eta3).
@@ -81,7 +81,7 @@ def control_gains_at(qS, V, alpha_hat, p):
 
 @njit(cache=True)
 def control_oriented_model(V, h, alpha_hat, gamma_hat, phi, delta_e, quasi_static, p):
-    """Known parts of the control-oriented model (12)-(16), SPEC 4.1.
+    """Known parts of the control-oriented model (12)-(16), docs/controller.md.
 
     f_V = (qbar S/m)(CT(alpha) - CD(alpha, delta_e, delta_c)) - g gamma,
     f_gamma = (qbar S/(m V))(CL_de delta_e + CL_dc delta_c + CL_0) - g/V, f_alpha = -f_gamma,

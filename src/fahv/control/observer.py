@@ -1,4 +1,4 @@
-"""Reduced-order fuzzy observer (27)-(28) as a compiled kernel (SPEC 4.2)."""
+"""Reduced-order fuzzy observer (27)-(28) as a compiled kernel (docs/controller.md, Observer)."""
 
 from __future__ import annotations
 

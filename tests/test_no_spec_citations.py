@@ -1,0 +1,47 @@
+"""The package, its data files and its docs cite no document named "SPEC" that users do not have."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "src" / "fahv"
+DOCS = ROOT / "docs"
+
+# fuzzy/ and docs/fuzzy.md are being rewritten by another change that removes their citations;
+# include them here once it has landed.
+_EXCLUDED = (PACKAGE / "fuzzy", DOCS / "fuzzy.md")
+_SUFFIXES = {".py", ".toml", ".md", ".json", ".csv", ".txt", ".rst"}
+
+
+def _files():
+    for base in (PACKAGE, DOCS):
+        for path in sorted(base.rglob("*")):
+            if (path.is_file() and path.suffix in _SUFFIXES and "__pycache__" not in path.parts
+                    and "_build" not in path.parts
+                    and not any(path == e or e in path.parents for e in _EXCLUDED)):
+                yield path
+
+
+def test_the_file_walk_covers_sources_data_and_docs():
+    names = {p.relative_to(ROOT).as_posix() for p in _files()}
+    assert "src/fahv/plots.py" in names
+    assert "src/fahv/data/scenarios/paper.toml" in names
+    assert "docs/simulation.md" in names
+    assert not any(n.startswith("src/fahv/fuzzy/") for n in names)
+
+
+def test_no_file_cites_spec():
+    hits = [f"{p.relative_to(ROOT)}:{i}: {line.strip()}"
+            for p in _files()
+            for i, line in enumerate(p.read_text(errors="replace").splitlines(), 1)
+            if re.search(r"\bSPEC\b", line)]
+    assert not hits, "\n".join(hits)
+
+
+def test_the_figure_note_points_to_the_docs():
+    from fahv.plots import SUBSTITUTE_NOTE
+
+    assert "SPEC" not in SUBSTITUTE_NOTE
+    assert "docs/provenance.md" in SUBSTITUTE_NOTE
