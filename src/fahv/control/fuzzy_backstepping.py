@@ -26,7 +26,9 @@ from fahv.control.model import (control_gains_at, dynamic_pressure_area, model_c
 from fahv.control.observer import observer_derivatives
 from fahv.control.references import R_HD, R_HDOT_D, R_VD, R_VDOT_D
 from fahv.fuzzy.kernels import (METHOD_EIASC, METHOD_EKM, METHOD_EXACT, METHOD_KM,
-                                METHOD_NIE_TAN, METHOD_WU_MENDEL, it2_output)
+                                METHOD_NIE_TAN, METHOD_WU_MENDEL, it2_output,
+                                it2_work_size)
+from fahv.fuzzy.shared import it2_output_shared3
 from fahv.vehicle.actuators import clip
 from fahv.vehicle.sensors import S_H, S_HDOT, S_Q, S_V
 
@@ -88,7 +90,11 @@ def _norm(v):
 @njit(cache=True, inline="always")
 def _fuzzy_outputs(V, alpha_hat, gamma_hat, xc, pc, data, work):
     """The four IT2 approximators (18) at x_V = x_gamma = x_alpha = [V, alpha_hat] and
-    x_q = [V, alpha_hat, gamma_hat]; regressors phi_k left in ``work[5:]``."""
+    x_q = [V, alpha_hat, gamma_hat]; regressors phi_k left in ``work[5:]``.
+
+    The V, gamma and alpha systems share their premises: one firing, three type reductions
+    (:func:`fahv.fuzzy.shared.it2_output_shared3`, bit-identical to three separate evaluations).
+    """
     _, kinds2, mf2, rules2, kinds3, mf3, rules3 = data
     M2 = rules2.shape[0]
     M3 = rules3.shape[0]
@@ -101,13 +107,13 @@ def _fuzzy_outputs(V, alpha_hat, gamma_hat, xc, pc, data, work):
     x3[1] = alpha_hat
     x3[2] = gamma_hat
     o = C_THETA
-    y_V = it2_output(x2, kinds2, mf2, rules2, xc[o:o + M2], method, work[5:5 + M2])
-    y_gamma = it2_output(x2, kinds2, mf2, rules2, xc[o + M2:o + 2 * M2], method,
-                         work[5 + M2:5 + 2 * M2])
-    y_alpha = it2_output(x2, kinds2, mf2, rules2, xc[o + 2 * M2:o + 3 * M2], method,
-                         work[5 + 2 * M2:5 + 3 * M2])
+    w = 5 + 3 * M2 + M3
+    scratch = work[w:]
+    y_V, y_gamma, y_alpha = it2_output_shared3(
+        x2, kinds2, mf2, rules2, xc[o:o + M2], xc[o + M2:o + 2 * M2], xc[o + 2 * M2:o + 3 * M2],
+        method, work[5:5 + M2], work[5 + M2:5 + 2 * M2], work[5 + 2 * M2:5 + 3 * M2], scratch)
     y_q = it2_output(x3, kinds3, mf3, rules3, xc[o + 3 * M2:o + 3 * M2 + M3], method,
-                     work[5 + 3 * M2:5 + 3 * M2 + M3])
+                     work[5 + 3 * M2:w], scratch)
     return y_V, y_gamma, y_alpha, y_q
 
 
@@ -384,7 +390,9 @@ class FuzzyBacksteppingController(ControllerBlock):
         trim = trim_level(y0[S_V], y0[S_H], vehicle)
         xc[C_ALPHA_HAT] = trim.alpha
         xc[C_THETA:] = np.concatenate([np.asarray(a, dtype=float) for a in th])
-        n_work = 5 + 3 * sizes[0] + sizes[3]
+        kinds2, _, rules2, kinds3, _, rules3 = fz
+        fuzzy_scratch = max(it2_work_size(kinds2, rules2), it2_work_size(kinds3, rules3))
+        n_work = 5 + 3 * sizes[0] + sizes[3] + fuzzy_scratch
         work = np.zeros(n_work)
         init_command_filters(xc, np.asarray(y0, float), np.asarray(r0, float), pc, data, work)
         self.theta_sizes = sizes
