@@ -1,14 +1,19 @@
 """Cost of the block loop: today's ideal and realistic loops against the pre-block loop.
 
-Usage: python benchmarks/bench_blocks.py [--repeat 5] [--baseline-rev ead8bb3]
+Usage: python benchmarks/bench_blocks.py [--repeat 5] [--rounds 3] [--baseline-rev ead8bb3]
+                                          [--realistic-controller robust]
 
 The pre-block loop (one monolithic right-hand side) is the package at ``--baseline-rev``, checked out
-into a temporary git worktree and timed in a subprocess; the block loop is timed in this process,
-once with the ``ideal`` profile (the paper's loop) and once with ``realistic`` (100 Hz sampled flight
-computer with a one-sample delay, sensor noise and bias, elevator servo with rate limit, fuel lag).
-Each is one paper-scenario run (plus30, 300 s), best of ``--repeat`` after warm-up, interleaved so
-that the shared machine's load falls on all three alike. Prints seconds per simulated second and
-the ratios the realism issue sets: ideal <= 1.0 x the pre-block loop, realistic <= 1.5 x ideal.
+into a temporary git worktree; both it and today's block loop are timed in subprocesses, one
+paper-scenario run each (plus30, 300 s), best of ``--rounds`` x ``--repeat`` after warm-up,
+interleaved so that the shared machine's load falls on all alike:
+
+- the ``default`` controller with the ``ideal`` profile, against the pre-block loop (target: at
+  least as fast per simulated second);
+- ``--realistic-controller`` with the ``ideal`` and the ``realistic`` profile (100 Hz sampled flight
+  computer with a one-sample delay, sensor noise and bias, elevator servo with rate limit, fuel lag)
+  (target: realistic at most 1.5 x ideal). It must be a controller that flies the realistic profile
+  to the end: the cost is per simulated second of a whole run.
 """
 
 from __future__ import annotations
@@ -31,8 +36,11 @@ import json, sys
 from fahv.sim.run import prepare, run_prepared
 from fahv.sim.scenario import paper_scenario
 kw = json.loads(sys.argv[1])
-run = prepare(None, "default", paper_scenario(uncertainty="plus30"), **kw)
-run_prepared(run)
+controller = kw.pop("controller", "default")
+run = prepare(None, controller, paper_scenario(uncertainty="plus30"), **kw)
+first = run_prepared(run)
+if not first.completed:
+    raise SystemExit(f"{controller} / {kw}: {first.message}: the run must fly to its end")
 walls = [run_prepared(run).wall_time for _ in range(int(sys.argv[2]))]
 print(json.dumps(walls))
 """
@@ -50,6 +58,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--baseline-rev", default="ead8bb3")
+    ap.add_argument("--realistic-controller", default="robust")
     args = ap.parse_args()
     print_machine()
     with tempfile.TemporaryDirectory(prefix="fahv-baseline-") as tmp:
@@ -57,12 +66,16 @@ def main() -> None:
         subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(wt),
                         args.baseline_rev], check=True, capture_output=True)
         try:
-            best = {"pre-block loop": [], "blocks, ideal": [], "blocks, realistic": []}
+            rc = args.realistic_controller
+            runs = {"pre-block loop, default": (wt / "src", {}),
+                    "blocks, default, ideal": (ROOT / "src", {"profile": "ideal"}),
+                    f"blocks, {rc}, ideal": (ROOT / "src", {"profile": "ideal", "controller": rc}),
+                    f"blocks, {rc}, realistic": (ROOT / "src", {"profile": "realistic",
+                                                                "controller": rc})}
+            best = {k: [] for k in runs}
             for _ in range(args.rounds):   # interleaved rounds
-                best["pre-block loop"] += _time(wt / "src", {}, args.repeat)
-                best["blocks, ideal"] += _time(ROOT / "src", {"profile": "ideal"}, args.repeat)
-                best["blocks, realistic"] += _time(ROOT / "src", {"profile": "realistic"},
-                                                   args.repeat)
+                for k, (src, kw) in runs.items():
+                    best[k] += _time(src, kw, args.repeat)
         finally:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(wt)],
                            capture_output=True)
@@ -70,11 +83,13 @@ def main() -> None:
           f"{args.rounds} x {args.repeat} runs each (baseline {args.baseline_rev})")
     b = {k: min(v) for k, v in best.items()}
     for k, v in b.items():
-        print(f"  {k:20s} {v:.3f} s per run  {v / 300.0 * 1e3:.2f} ms per simulated s  "
+        print(f"  {k:30s} {v:.3f} s per run  {v / 300.0 * 1e3:.2f} ms per simulated s  "
               f"(median {sorted(best[k])[len(best[k]) // 2]:.3f} s)")
-    print(f"ideal / pre-block     = {b['blocks, ideal'] / b['pre-block loop']:.3f}  (target <= 1.0)")
-    print(f"realistic / ideal     = {b['blocks, realistic'] / b['blocks, ideal']:.3f}  "
-          "(target <= 1.5)")
+    rc = args.realistic_controller
+    print(f"default, ideal / pre-block loop = "
+          f"{b['blocks, default, ideal'] / b['pre-block loop, default']:.3f}  (target <= 1.0)")
+    print(f"{rc}, realistic / ideal = "
+          f"{b[f'blocks, {rc}, realistic'] / b[f'blocks, {rc}, ideal']:.3f}  (target <= 1.5)")
 
 
 if __name__ == "__main__":

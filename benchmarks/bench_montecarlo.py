@@ -30,7 +30,7 @@ def main() -> None:
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="fahv-mc-"))
     # warm-up (compilation / cache load) outside the timing
     t0 = time.perf_counter()
-    run_monte_carlo(2, seed=10**6, batch_size=2, scenario=paper_scenario(duration=1.0),
+    run_monte_carlo(2, seed=10**6, batch_size=2, scenario=paper_scenario(duration=1.0, settle_time=0.5),
                     progress=False)
     print(f"warm-up (load/compile): {time.perf_counter() - t0:.1f} s")
     t0 = time.perf_counter()
