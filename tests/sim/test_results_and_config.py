@@ -46,8 +46,8 @@ def test_result_export_round_trip(tmp_path):
     np.testing.assert_array_equal(df["h"].to_numpy(), r["h"])
     dfc = pd.read_csv(files["csv"])
     np.testing.assert_allclose(dfc["V"].to_numpy(), r["V"], rtol=1e-12)
-    mat = scipy.io.loadmat(files["mat"])
-    np.testing.assert_allclose(mat["alpha_hat"].ravel(), r["alpha_hat"])
+    mat = scipy.io.loadmat(files["mat"], simplify_cells=True)
+    np.testing.assert_allclose(mat["fahv_run"]["alpha_hat"], r["alpha_hat"])
     summary = json.loads(files["json"].read_text())
     assert summary["status"] == "completed"
     assert summary["config"]["controller"]["name"] == "default"

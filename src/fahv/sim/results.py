@@ -34,7 +34,8 @@ from fahv.vehicle.eom import STATE_NAMES
 __all__ = ["SimulationResult", "atomic_write", "atomic_write_via", "jsonable", "check_formats",
            "md_escape", "md_code", "FileGroup", "folder_lock", "sweep_partial", "remove_stale",
            "write_manifest", "read_manifest", "check_output_folder", "file_mode",
-           "STATUS_TEXT", "metrics_from_raw", "MANIFEST", "LOCK_FILE"]
+           "STATUS_TEXT", "metrics_from_raw", "MANIFEST", "LOCK_FILE", "SIGNAL_UNITS",
+           "signal_unit", "environment_versions", "vehicle_values_sha256", "MAT_STRUCT"]
 
 STATUS_TEXT = {lp.STATUS_OK: "completed", lp.STATUS_NONFINITE: "non-finite",
                lp.STATUS_ENVELOPE: "left envelope"}
@@ -44,6 +45,116 @@ MANIFEST = "manifest.json"
 #: The lock file of a result folder (held while a study or reproduction writes it).
 LOCK_FILE = ".fahv.lock"
 _PART = ".part"
+#: The name of the struct a ``.mat`` file holds (``S = load("run.mat"); S.fahv_run.t``); not
+#: ``run``, which is a MATLAB function like ``alpha`` and ``gamma``.
+MAT_STRUCT = "fahv_run"
+
+#: Units of the signals whose names are fixed: plant states, actuator and reference states, the
+#: paper controller's states and the loop's diagnostics. ``1`` is dimensionless (flags, the fuel
+#: equivalence ratio, weight norms); ``modal`` is a generalized bending coordinate. Other names
+#: (a controller's own diagnostics) are resolved by :func:`signal_unit` from their pattern.
+SIGNAL_UNITS: dict[str, str] = {
+    "t": "s",
+    # plant states
+    "V": "ft/s", "h": "ft", "gamma": "rad", "alpha": "rad", "q": "rad/s",
+    "eta1": "modal", "eta1dot": "modal/s", "eta2": "modal", "eta2dot": "modal/s",
+    "eta3": "modal", "eta3dot": "modal/s",
+    # actuator states
+    "delta_e_act": "rad", "delta_e_rate_act": "rad/s", "phi_act": "1",
+    # reference states
+    "V_d": "ft/s", "Vdot_d": "ft/s^2", "h_d": "ft", "hdot_d": "ft/s",
+    # the paper controller's states
+    "h_f": "ft", "hdot_f": "ft/s", "gamma_hat": "rad", "alpha_hat": "rad",
+    "gamma_c": "rad", "gammadot_c": "rad/s", "alpha_c": "rad", "alphadot_c": "rad/s",
+    "q_c": "rad/s", "qdot_c": "rad/s^2",
+    # loop diagnostics
+    "e_V": "ft/s", "e_h": "ft", "y_V": "ft/s", "y_h": "ft", "y_q": "rad/s", "y_hdot": "ft/s",
+    "phi_cmd": "1", "delta_e_cmd": "rad", "phi": "1", "delta_e": "rad", "delta_c": "rad",
+    "sat_phi": "1", "sat_delta_e": "1", "rate_limit_delta_e": "1", "w_gust": "ft/s",
+    "alpha_error": "rad", "gamma_error": "rad",
+    # control gains of (12)-(16): g_V multiplies phi, g_gamma alpha, g_q delta_e
+    "g_V": "ft/s^2", "g_gamma": "1/s", "g_q": "1/s^2",
+}
+_DERIVATIVE = {"ft": "ft/s", "ft/s": "ft/s^2", "rad": "rad/s", "rad/s": "rad/s^2", "1": "1/s",
+               "modal": "modal/s"}
+_FLAG_PREFIXES = ("sat_", "rate_limit_")
+_AFFIXES = ("e_", "y_", "_d", "_c", "_hat", "_f", "_g", "_error", "_est", "_cmd", "_act", "_qs",
+            "_ref", "_0", "_fb")
+
+
+def signal_unit(name: str) -> str:
+    """The unit of a signal, from :data:`SIGNAL_UNITS` or the pattern of its name.
+
+    Patterns: ``sat_*`` and ``rate_limit_*`` flags and ``theta_norm_*`` weight norms are ``1``;
+    ``F_hat_X`` and ``fuzzy_X`` (estimates of the unknown part of ``Xdot``) have the unit of the
+    derivative of ``X``; ``Xdot`` that of the derivative of ``X``; ``e_X``, ``y_X``, ``X_d``,
+    ``X_c``, ``X_hat``, ``X_f``, ``X_g``, ``X_error``, ``X_est``, ``X_cmd``, ``X_act``, ``X_qs``,
+    ``X_ref``, ``X_0``, ``X_fb`` the unit of ``X``.
+
+    Parameters
+    ----------
+    name : str
+        The signal (a column of :class:`SimulationResult`).
+
+    Returns
+    -------
+    str
+        The unit, or ``""`` when the name matches no known signal or pattern.
+    """
+    if name in SIGNAL_UNITS:
+        return SIGNAL_UNITS[name]
+    if name.startswith(_FLAG_PREFIXES) or name.startswith("theta_norm_"):
+        return "1"
+    for prefix in ("F_hat_", "fuzzy_"):
+        if name.startswith(prefix):
+            return _DERIVATIVE.get(signal_unit(name[len(prefix):]), "")
+    for affix in _AFFIXES:
+        if affix.startswith("_") and name.endswith(affix) and len(name) > len(affix):
+            unit = signal_unit(name[:-len(affix)])
+        elif affix.endswith("_") and name.startswith(affix) and len(name) > len(affix):
+            unit = signal_unit(name[len(affix):])
+        else:
+            continue
+        if unit:
+            return unit
+    if name.endswith("dot") and len(name) > 3:
+        return _DERIVATIVE.get(signal_unit(name[:-3]), "")
+    return ""
+
+
+def environment_versions() -> dict[str, str]:
+    """Versions of fahv, numpy, numba, scipy, Python and the platform (for ``run.json``)."""
+    import platform
+    import sys
+
+    import numba
+    import scipy
+
+    from fahv import __version__
+
+    return {"fahv": __version__, "numpy": np.__version__, "numba": numba.__version__,
+            "scipy": scipy.__version__, "python": sys.version.split()[0],
+            "platform": platform.platform()}
+
+
+def vehicle_values_sha256(values: dict) -> str:
+    """SHA-256 of a vehicle's parameter values (keys sorted, floats as exact ``repr``).
+
+    Two runs share the hash exactly when every coefficient is the same number, whatever file,
+    formatting or comments they came from.
+
+    Parameters
+    ----------
+    values : dict
+        ``VehicleParameters.as_dict()`` (name -> number or list of numbers).
+
+    Returns
+    -------
+    str
+        The hex digest.
+    """
+    text = json.dumps(jsonable(values), sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def _umask() -> int:
@@ -629,18 +740,110 @@ class SimulationResult:
     def completed(self) -> bool:
         return self.status == "completed"
 
+    @property
+    def units(self) -> dict[str, str]:
+        """The unit of ``t`` and of every signal (:func:`signal_unit`; ``""`` when unknown)."""
+        return {name: signal_unit(name) for name in ("t", *self.columns)}
+
+    def __repr__(self) -> str:
+        ctrl = self.config.get("controller", {}).get("name", "?")
+        prof = self.config.get("profile", {}).get("name", "?")
+        dur = float(self.t[-1] - self.t[0]) if len(self.t) else 0.0
+        return (f"<SimulationResult {self.status}: {dur:g} s, {len(self.t)} samples, "
+                f"{len(self.columns)} signals, controller {ctrl!r}, profile {prof!r}>")
+
+    def _repr_html_(self) -> str:
+        import html
+
+        keys = ("max_abs_e_V_settled", "max_abs_e_h_settled", "rms_e_V", "rms_e_h")
+        rows = "".join(f"<tr><td>{html.escape(k)}</td><td>{self.metrics[k]:.6g}</td></tr>"
+                       for k in keys if isinstance(self.metrics.get(k), float))
+        msg = f"<br>{html.escape(self.message)}" if self.message else ""
+        return (f"<div><b>{html.escape(repr(self))}</b>{msg}"
+                f"<table><tr><th>measure</th><th>value</th></tr>{rows}</table></div>")
+
     def to_dataframe(self):
-        """Time histories as a pandas DataFrame indexed by time ``t`` (s)."""
+        """Time histories as a pandas DataFrame indexed by time ``t`` (s), one column a signal."""
         import pandas as pd
 
         data = np.hstack([self.states, self.diagnostics])
-        df = pd.DataFrame(data, columns=list(self.columns))
-        df.insert(0, "t", self.t)
-        return df
+        return pd.DataFrame(data, columns=list(self.columns),
+                            index=pd.Index(self.t, name="t"))
+
+    def plot(self, signals: Sequence[str] = ("V", "h", "alpha", "delta_e"), *, ax=None):
+        """Plot signals against time, one axis per signal, each labelled with its unit.
+
+        Parameters
+        ----------
+        signals : sequence of str
+            Signal names (:attr:`columns`).
+        ax : sequence of matplotlib Axes, optional
+            One axis per signal to draw into; a new figure when omitted.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure.
+        """
+        import matplotlib.pyplot as plt
+
+        signals = [signals] if isinstance(signals, str) else list(signals)
+        for name in signals:
+            self[name]        # unknown names fail here, listing the available ones
+        if ax is None:
+            fig, axes = plt.subplots(len(signals), 1, sharex=True, squeeze=False,
+                                     figsize=(6.0, 1.6 * len(signals) + 0.6))
+            axes = axes[:, 0]
+        else:
+            axes = list(ax)
+            if len(axes) != len(signals):
+                raise ValueError(f"{len(signals)} signals need {len(signals)} axes, "
+                                 f"got {len(axes)}")
+            fig = axes[0].figure
+        for a, name in zip(axes, signals):
+            a.plot(self.t, self[name])
+            unit = signal_unit(name)
+            a.set_ylabel(f"{name} ({unit})" if unit else name)
+        axes[-1].set_xlabel("t (s)")
+        return fig
+
+    def to_timeresponse(self, outputs: Sequence[str] = ("y_V", "y_h", "y_q")):
+        """The run as python-control's ``TimeResponseData``.
+
+        States are the 11 plant states, inputs the applied ``phi`` and ``delta_e``.
+
+        Parameters
+        ----------
+        outputs : sequence of str
+            The output signals (default: the measured V, h, q).
+
+        Returns
+        -------
+        control.TimeResponseData
+            With labelled outputs, states and inputs; ``success`` is False for a stopped run.
+        """
+        import control
+
+        outputs = list(outputs)
+        inputs = ["phi", "delta_e"]
+        return control.TimeResponseData(
+            self.t, np.array([self[n] for n in outputs]),
+            np.array([self[n] for n in STATE_NAMES]), np.array([self[n] for n in inputs]),
+            output_labels=outputs, state_labels=list(STATE_NAMES), input_labels=inputs,
+            sysname="fahv", title=f"fahv run ({self.status})",
+            success=self.completed, message=self.message or None)
 
     def summary(self) -> dict:
-        """JSON-serialisable summary: status, message, measures and configuration."""
+        """JSON-serialisable summary: status, message, measures, units, versions, configuration.
+
+        ``versions`` are those of the running environment; ``vehicle_values_sha256`` is
+        :func:`vehicle_values_sha256` of the vehicle's values.
+        """
+        values = self.config.get("vehicle", {}).get("values")
         return {"status": self.status, "message": self.message, "metrics": self.metrics,
+                "units": self.units, "versions": environment_versions(),
+                "vehicle_values_sha256": (vehicle_values_sha256(values)
+                                          if values is not None else None),
                 "config": self.config}
 
     # -- export ---------------------------------------------------------------------------
@@ -666,26 +869,56 @@ class SimulationResult:
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
         written: dict[str, Path] = {}
-        df = self.to_dataframe()
+        df = self.to_dataframe().reset_index()
+        summary = jsonable(self.summary())
         with FileGroup(out_dir) as group:
             if "parquet" in formats:
                 written["parquet"] = group.write_via(
-                    f"{stem}.parquet", lambda tmp: df.to_parquet(tmp, index=False))
+                    f"{stem}.parquet", lambda tmp: _write_parquet(df, tmp, summary))
             if "csv" in formats:
                 written["csv"] = group.write_via(f"{stem}.csv",
                                                  lambda tmp: df.to_csv(tmp, index=False))
             if "mat" in formats:
                 from scipy.io import savemat
 
-                mdict = {k: df[k].to_numpy() for k in df.columns}
-                mdict["metrics"] = {k: (v if not isinstance(v, bool) else int(v))
-                                    for k, v in self.metrics.items()}
+                mdict = {MAT_STRUCT: self._mat_struct(df, summary)}
                 written["mat"] = group.write_via(
-                    f"{stem}.mat", lambda tmp: savemat(tmp, mdict, do_compression=True))
-            written["json"] = group.write_text(
-                f"{stem}.json", json.dumps(jsonable(self.summary()), indent=2))
+                    f"{stem}.mat", lambda tmp: savemat(tmp, mdict, do_compression=True,
+                                                       oned_as="column"))
+            written["json"] = group.write_text(f"{stem}.json", json.dumps(summary, indent=2))
             group.commit()     # the JSON summary is renamed last
         return written
+
+
+    def _mat_struct(self, df, summary: dict) -> dict:
+        """One struct: column vectors per signal, ``units``, ``metrics``, ``versions`` and the
+        configuration as a JSON string (its keys are not all MATLAB field names)."""
+        s: dict[str, Any] = {k: df[k].to_numpy().reshape(-1, 1) for k in df.columns}
+        s["units"] = {k: v for k, v in summary["units"].items()}
+        s["metrics"] = {k: (int(v) if isinstance(v, bool) else (math.nan if v is None else v))
+                        for k, v in summary["metrics"].items()}
+        s["status"] = self.status
+        s["message"] = self.message
+        s["versions"] = summary["versions"]
+        s["vehicle_values_sha256"] = summary["vehicle_values_sha256"] or ""
+        s["config_json"] = json.dumps(summary["config"])
+        return s
+
+
+def _write_parquet(df, path: str, summary: dict) -> None:
+    """A Parquet file whose fields carry their ``unit`` and whose schema carries ``fahv`` (the
+    JSON summary without the configuration: units, versions, status)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    units = summary["units"]
+    fields = [f.with_metadata({"unit": units.get(f.name, "")}) for f in table.schema]
+    meta = dict(table.schema.metadata or {})
+    meta[b"fahv"] = json.dumps({k: summary[k] for k in ("status", "units", "versions",
+                                                        "vehicle_values_sha256")}).encode()
+    table = table.cast(pa.schema(fields, metadata=meta))
+    pq.write_table(table, path)
 
 
 RESULT_FORMATS = ("parquet", "csv", "mat")
