@@ -1,6 +1,24 @@
-"""fahv: flexible air-breathing hypersonic vehicle simulation and adaptive IT2 fuzzy control."""
+"""fahv: flexible air-breathing hypersonic vehicle simulation and adaptive IT2 fuzzy control.
 
-from fahv.vehicle.parameters import VehicleParameters, default_parameters, load_parameters
+The names below load on first use, so ``import fahv`` (and ``fahv --help``) does not import numba
+or scipy.
+"""
 
 __version__ = "0.1.0"
 __all__ = ["VehicleParameters", "default_parameters", "load_parameters", "__version__"]
+
+_LAZY = {"VehicleParameters": "fahv.vehicle.parameters",
+         "default_parameters": "fahv.vehicle.parameters",
+         "load_parameters": "fahv.vehicle.parameters"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'fahv' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -148,9 +148,56 @@ def _check_file_target(path: Path, option: str) -> None:
         raise ConfigError(f"cannot write {path}: {exc.strerror or exc}") from None
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        from fahv import __version__
+
+        _out.print(f"fahv {__version__}", markup=False, highlight=False)
+        raise typer.Exit()
+
+
 @app.callback()
-def _root() -> None:
+def _root(
+    version: bool = typer.Option(False, "--version", callback=_print_version, is_eager=True,
+                                 help="Print the version and exit."),
+) -> None:
     """Flexible air-breathing hypersonic vehicle tools."""
+
+
+def _loop_cached(kernel) -> bool:
+    """Whether numba's disk cache holds the compiled loop of a controller kernel.
+
+    Looks for the cache index ``loop.integrate__<tag>-*.nbi`` that :func:`fahv.sim.loop.compile_loop`
+    writes (beside ``loop.py``, or under ``NUMBA_CACHE_DIR``); an index that numba finds stale
+    still means compiling, so a ``True`` is a good guess, not a promise.
+    """
+    import numba
+
+    from fahv.sim import loop as lp
+
+    if kernel in lp._COMPILED:
+        return True
+    tag, cacheable = lp._kernel_tag(kernel)
+    if not cacheable:
+        return False
+    pattern = f"loop.integrate__{tag}-*.nbi"
+    folders = [Path(lp.__file__).parent / "__pycache__"]
+    if getattr(numba.config, "CACHE_DIR", ""):
+        folders.append(Path(numba.config.CACHE_DIR))
+    return any(next(f.rglob(pattern), None) is not None for f in folders if f.is_dir())
+
+
+#: Printed before the first run when the compiled loop is not cached yet.
+COMPILE_MESSAGE = "compiling the simulation kernels (first use, about a minute)..."
+
+
+def _announce_compile(controllers) -> None:
+    """Print :data:`COMPILE_MESSAGE` once when a controller's compiled loop is not cached."""
+    from fahv.sim.run import as_controller_block
+
+    kernels = {as_controller_block(c).kernel for c in controllers}
+    if not all(_loop_cached(k) for k in kernels):
+        _err.print(COMPILE_MESSAGE, markup=False, highlight=False)
 
 
 @app.command()
@@ -206,6 +253,10 @@ def reproduce(
         None, "--duration", help="Override the scenario duration, s (default 300)."),
     fmt: list[str] = typer.Option(["parquet"], "--format", help=_FORMATS_HELP),
     profile: Optional[str] = typer.Option(None, "--profile", help=_PROFILE_HELP),
+    title: bool = typer.Option(True, "--title/--no-title",
+                               help="Title the figures with the controller preset."),
+    note: bool = typer.Option(True, "--note/--no-note",
+                              help="Footer the figures with the substitute-data note."),
 ) -> None:
     """Reproduce the paper's simulation study: Fig. 3, Fig. 4, metrics table and report."""
     from fahv.reproduce import check_presets, reproduce_paper
@@ -224,8 +275,10 @@ def reproduce(
         _out.print(f"fahv reproduce -> {out}  (model data: public curve fit with SUBSTITUTE canard "
                    "and flexible-coupling coefficients)", markup=False, highlight=False,
                    soft_wrap=True)
+        _announce_compile(preset)
         res = reproduce_paper(out, presets=preset, vehicle=vehicle, scenario=sc, formats=fmt,
-                              profile=profile, progress=lambda line: _out.print(
+                              profile=profile, title=title, note=note,
+                              progress=lambda line: _out.print(
                                   line, markup=False, highlight=False, soft_wrap=True))
     n_ok = sum(all(b["ok"] for b in r["requirements"]) for r in res["records"])
     _out.print(f"{n_ok}/{len(res['records'])} runs met every requirement; report: "
@@ -250,7 +303,7 @@ def simulate(
     from rich.table import Table
 
     from fahv.sim.requirements import check_requirements
-    from fahv.sim.results import check_formats, check_output_folder
+    from fahv.sim.results import check_formats, check_output_folder, metric_unit
     from fahv.sim.run import prepare, run_prepared
     from fahv.sim.scenario import load_scenario
     from fahv.vehicle.parameters import load_parameters
@@ -266,6 +319,7 @@ def simulate(
         run = prepare(vehicle, controller, sc, profile=profile)
         if out is not None:
             check_output_folder(out, what="--out")
+        _announce_compile([run.controller])
         r = run_prepared(run)
         written = r.save(out, formats=fmt) if out else {}
 
@@ -273,8 +327,9 @@ def simulate(
                         f"{r.config['profile']['name']}: {r.status}")
     table.add_column("measure")
     table.add_column("value", justify="right")
+    table.add_column("unit")
     for k, v in r.metrics.items():
-        table.add_row(k, f"{v:.6g}" if isinstance(v, float) else str(v))
+        table.add_row(k, f"{v:.6g}" if isinstance(v, float) else str(v), metric_unit(k))
     _out.print(table)
     req = Table(title="requirements")
     for col in ("requirement", "value", "limit", "unit", "met"):
@@ -356,6 +411,7 @@ def montecarlo(
                   out_dir=out, scheduler=scheduler)
         run_monte_carlo(runs, dry_run=True, **kw)          # every input checked first
         check_output_folder(out, what="--out")
+        _announce_compile([kw["controller"]])
         res = run_monte_carlo(runs, **kw)
         write_report(res, out, worst_history=not no_worst)
     s = res.summary()
@@ -429,7 +485,7 @@ def run(argv: list[str] | None = None) -> int:
         _err.print(f"error: {_line(exc.format_message())}", markup=False, highlight=False,
                    soft_wrap=True)
         return exc.exit_code
-    except ce.Abort:
+    except getattr(ce, "Abort", ()):    # not in typer's vendored click
         _err.print("interrupted", markup=False, highlight=False)
         return EXIT_INTERRUPTED
     return rv if isinstance(rv, int) else 0

@@ -20,7 +20,8 @@ import numpy as np  # noqa: E402
 __all__ = ["paper_style", "figure_tracking", "figure_states", "save_figure",
            "figure_error_envelope", "figure_histograms", "SUBSTITUTE_NOTE"]
 
-SUBSTITUTE_NOTE = "model data: public curve fit + SUBSTITUTE canard and flexible coupling (docs/provenance.md)"
+SUBSTITUTE_NOTE = ("model data: public curve fit + SUBSTITUTE canard and flexible coupling "
+                   "(docs/provenance.md)")
 
 _CASE_STYLE = {
     "nominal": dict(color="#1b4f9c", ls="-"),
@@ -53,19 +54,77 @@ def _label(case: str) -> str:
             "minus30": "-30 % uncertainty"}.get(case, case)
 
 
-def _footer(fig, text: str | None) -> None:
+def _note_text(note: bool | str | None) -> str | None:
+    """``True``: the substitute-data note; ``False``/``None``: none; a string: that text."""
+    if note is True:
+        return SUBSTITUTE_NOTE
+    return note or None
+
+
+def _footer(fig, note: bool | str | None) -> None:
+    text = _note_text(note)
     if text:
         fig.text(0.5, -0.01, text, ha="center", va="top", fontsize=6, color="0.35")
 
 
+def _points_in(a, box) -> int:
+    """How many points of the axis's curves fall into ``box`` (axes coordinates)."""
+    a.autoscale_view()
+    x0, y0, w, h = box
+    n = 0
+    for line in a.get_lines():
+        xy = a.transLimits.transform(np.column_stack(line.get_data()).astype(float))
+        n += int(np.sum((xy[:, 0] >= x0) & (xy[:, 0] <= x0 + w)
+                        & (xy[:, 1] >= y0) & (xy[:, 1] <= y0 + h)))
+    return n
+
+
+def _zoom_inset(a, zoom: float | None, t_end: float):
+    """An inset of the axis's curves over the first ``zoom`` seconds (where the transient is).
+
+    Drawn only when the run is clearly longer than ``zoom``; returns the inset axis or None.
+    """
+    if zoom is None or not t_end > 1.5 * zoom:
+        return None
+    boxes = ([0.58, 0.50, 0.39, 0.44], [0.58, 0.06, 0.39, 0.44])   # upper or lower right
+    ins = a.inset_axes(min(boxes, key=lambda b: _points_in(a, b)))
+    for line in a.get_lines():
+        x, y = (np.asarray(v, dtype=float) for v in line.get_data())
+        keep = x <= zoom
+        ins.plot(x[keep], y[keep], color=line.get_color(), ls=line.get_linestyle(),
+                 lw=0.8 * line.get_linewidth(), alpha=line.get_alpha())
+    ins.set_xlim(0.0, zoom)
+    ins.tick_params(labelsize=5, length=2, pad=1)
+    ins.set_title(f"first {zoom:g} s", fontsize=5, pad=1)
+    ins.ticklabel_format(axis="y", useOffset=False)
+    ins.set_facecolor("white")
+    ins.set_label(f"zoom-{zoom:g}s")
+    return ins
+
+
 def figure_tracking(results: Mapping[str, object], *, title: str | None = None,
-                    note: str | None = SUBSTITUTE_NOTE):
+                    note: bool | str | None = True, zoom: float | None = 20.0):
     """The paper's Fig. 3: V and h with their references, and the tracking errors.
+
+    Each panel has an inset of the first ``zoom`` seconds, where the transient is.
 
     Parameters
     ----------
     results : mapping
         Case name -> :class:`~fahv.sim.results.SimulationResult`.
+    title : str, optional
+        Figure title (none by default).
+    note : bool or str
+        Footer: ``True`` the substitute-data note (:data:`SUBSTITUTE_NOTE`), ``False`` none, or a
+        text of your own.
+    zoom : float, optional
+        Length of the inset window, s; ``None`` for no insets (none either for runs shorter
+        than 1.5 ``zoom``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
     """
     with plt.rc_context(paper_style()):
         fig, ax = plt.subplots(2, 2, figsize=(7.0, 4.6), sharex=True)
@@ -85,10 +144,12 @@ def figure_tracking(results: Mapping[str, object], *, title: str | None = None,
         ax[1, 1].set_ylabel("$e_h = h - h_d$ (ft)")
         for a in ax[1]:
             a.set_xlabel("time (s)")
-        ax[0, 0].legend(loc="lower right")
-        ax[0, 1].legend(loc="lower right")
+        ax[0, 0].legend(loc="upper left")
+        ax[0, 1].legend(loc="upper left")
+        t_end = max(float(r.t[-1]) for r in results.values() if len(r.t))
         for a in ax.flat:
             a.ticklabel_format(axis="y", useOffset=False)
+            _zoom_inset(a, zoom, t_end)
         if title:
             fig.suptitle(title)
         fig.tight_layout()
@@ -97,9 +158,28 @@ def figure_tracking(results: Mapping[str, object], *, title: str | None = None,
 
 
 def figure_states(results: Mapping[str, object], *, title: str | None = None,
-                  note: str | None = SUBSTITUTE_NOTE):
+                  note: bool | str | None = True, zoom: float | None = 20.0):
     """The paper's Fig. 4: gamma, alpha (with their estimates), q, phi, delta_e and the bending
-    states eta_1..3, one curve per case."""
+    states eta_1..3, one curve per case, each panel with an inset of the first ``zoom`` s.
+
+    Parameters
+    ----------
+    results : mapping
+        Case name -> :class:`~fahv.sim.results.SimulationResult`.
+    title : str, optional
+        Figure title (none by default).
+    note : bool or str
+        Footer: ``True`` the substitute-data note (:data:`SUBSTITUTE_NOTE`), ``False`` none, or a
+        text of your own.
+    zoom : float, optional
+        Length of the inset window, s; ``None`` for no insets (none either for runs shorter
+        than 1.5 ``zoom``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     with plt.rc_context(paper_style()):
         fig, ax = plt.subplots(4, 2, figsize=(7.0, 7.6), sharex=True)
         panels = [
@@ -119,14 +199,16 @@ def figure_states(results: Mapping[str, object], *, title: str | None = None,
                 if est:
                     a.plot(r.t, r[est] * sc, color=st["color"], ls=":", lw=1.4, alpha=0.9,
                            label=f"estimate, {_label(case)}" if k == 0 else None)
+        t_end = max(float(r.t[-1]) for r in results.values() if len(r.t))
         for a, (_, _, lab, _) in zip(ax.flat, panels):
             a.set_ylabel(lab)
             a.ticklabel_format(axis="y", useOffset=False)
+            _zoom_inset(a, zoom, t_end)
         for a in ax[-1]:
             a.set_xlabel("time (s)")
         ax[0, 0].legend(loc="best", ncol=1)
-        ax[0, 1].text(0.98, 0.04, "dotted: observer estimate", transform=ax[0, 1].transAxes,
-                      ha="right", va="bottom", fontsize=6)
+        ax[0, 1].text(0.02, 0.04, "dotted: observer estimate", transform=ax[0, 1].transAxes,
+                      ha="left", va="bottom", fontsize=6)
         if title:
             fig.suptitle(title)
         fig.tight_layout()
@@ -136,7 +218,7 @@ def figure_states(results: Mapping[str, object], *, title: str | None = None,
 
 def figure_error_envelope(t: np.ndarray, e_V: np.ndarray, e_h: np.ndarray, *,
                           worst: int | None = None, title: str | None = None,
-                          worst_label: str | None = None, note: str | None = SUBSTITUTE_NOTE):
+                          worst_label: str | None = None, note: bool | str | None = True):
     """Envelope (min/max and 5-95 % band) of the V and h tracking errors over Monte Carlo runs.
 
     ``e_V``, ``e_h`` are (runs, samples) arrays (NaN after a run stopped); ``worst`` is a row
@@ -165,7 +247,7 @@ def figure_error_envelope(t: np.ndarray, e_V: np.ndarray, e_h: np.ndarray, *,
 
 
 def figure_histograms(columns: Mapping[str, np.ndarray], *, limits: Mapping[str, float] | None = None,
-                      note: str | None = SUBSTITUTE_NOTE):
+                      note: bool | str | None = True):
     """Histograms of per-run measures (name -> values), with the bound as a vertical line."""
     names = list(columns)
     n = len(names)

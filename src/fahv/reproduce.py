@@ -150,7 +150,8 @@ def reproduce_paper(out_dir: str | Path = "results/paper", *, presets: Sequence[
                     scenario: Scenario | None = None, formats: Sequence[str] = ("parquet",),
                     profile: RealismProfile | str | None = None,
                     requirements: Requirements | None = None,
-                    progress: Callable[[str], None] | None = None) -> dict:
+                    progress: Callable[[str], None] | None = None, title: bool = True,
+                    note: bool = True) -> dict:
     """Run the paper study and write figures, tables, time histories and a report.
 
     Parameters
@@ -173,6 +174,10 @@ def reproduce_paper(out_dir: str | Path = "results/paper", *, presets: Sequence[
         Requirements each run is judged against (default: the shipped set).
     progress : callable, optional
         Called with a line of text after each run.
+    title : bool
+        Title the figures with the controller preset.
+    note : bool
+        Footer the figures with the substitute-data note.
 
     Returns
     -------
@@ -205,11 +210,11 @@ def reproduce_paper(out_dir: str | Path = "results/paper", *, presets: Sequence[
         sweep_partial(out)
         remove_stale(out, stale_patterns(), owner="fahv reproduce")
         return _reproduce(out, presets, cases, prepared, vehicle, base, formats, prof,
-                          requirements, progress)
+                          requirements, progress, title, note)
 
 
 def _reproduce(out, presets, cases, prepared, vehicle, base, formats, prof, requirements,
-               progress) -> dict:
+               progress, with_title=True, note=True) -> dict:
     from fahv.plots import figure_states, figure_tracking, save_figure
     import csv
     import io
@@ -235,9 +240,11 @@ def _reproduce(out, presets, cases, prepared, vehicle, base, formats, prof, requ
                          f"max|e_V|>10s {r.metrics['max_abs_e_V_settled']:.3g} ft/s  "
                          f"requirements {'met' if ok else 'NOT met'}")
         suffix = "" if preset == presets[0] else f"_{preset}"
-        title = f"controller preset '{preset}'"
-        files += save_figure(figure_tracking(results, title=title), out / f"fig3{suffix}")
-        files += save_figure(figure_states(results, title=title), out / f"fig4{suffix}")
+        title = f"controller preset '{preset}'" if with_title else None
+        files += save_figure(figure_tracking(results, title=title, note=note),
+                             out / f"fig3{suffix}")
+        files += save_figure(figure_states(results, title=title, note=note),
+                             out / f"fig4{suffix}")
 
     header, rows = metrics_table_rows(records)
     md_table = _markdown_table(header, rows)

@@ -35,7 +35,7 @@ __all__ = ["SimulationResult", "atomic_write", "atomic_write_via", "jsonable", "
            "md_escape", "md_code", "FileGroup", "folder_lock", "sweep_partial", "remove_stale",
            "write_manifest", "read_manifest", "check_output_folder", "file_mode",
            "STATUS_TEXT", "metrics_from_raw", "MANIFEST", "LOCK_FILE", "SIGNAL_UNITS",
-           "signal_unit", "environment_versions", "vehicle_values_sha256", "MAT_STRUCT"]
+           "signal_unit", "metric_unit", "environment_versions", "vehicle_values_sha256", "MAT_STRUCT"]
 
 STATUS_TEXT = {lp.STATUS_OK: "completed", lp.STATUS_NONFINITE: "non-finite",
                lp.STATUS_ENVELOPE: "left envelope"}
@@ -120,6 +120,45 @@ def signal_unit(name: str) -> str:
     if name.endswith("dot") and len(name) > 3:
         return _DERIVATIVE.get(signal_unit(name[:-3]), "")
     return ""
+
+
+_METRIC_UNITS = {"status": "", "in_envelope": "1", "completed": "1", "simulated_time": "s",
+                 "wall_time": "s", "max_abs_eta": "modal", "rms_q_hp_final_deg": "deg/s",
+                 "rms_delta_e_rate_final_deg": "deg/s", "max_abs_delta_e_rate": "rad/s",
+                 "max_abs_delta_e_rate_deg": "deg/s"}
+
+
+def metric_unit(name: str) -> str:
+    """The unit of a run measure (:func:`metrics_from_raw`).
+
+    ``time_*`` are s; ``*_deg`` the degree version of the radian measure; the others have the unit
+    of the signal they measure (``max_abs_e_h_settled``: ft, ``q_min``: rad/s, ``phi_max``: 1).
+
+    Parameters
+    ----------
+    name : str
+        The measure.
+
+    Returns
+    -------
+    str
+        The unit (``""`` for ``status`` and unknown names).
+    """
+    if name in _METRIC_UNITS:
+        return _METRIC_UNITS[name]
+    if name.startswith("time_"):
+        return "s"
+    if name.endswith("_deg"):
+        return metric_unit(name[:-4]).replace("rad", "deg")
+    base = name
+    for prefix in ("max_abs_", "rms_", "final_"):
+        if base.startswith(prefix):
+            base = base[len(prefix):]
+            break
+    for suffix in ("_settled", "_final", "_min", "_max"):
+        if base.endswith(suffix):
+            base = base[:-len(suffix)]
+    return signal_unit(base)
 
 
 def environment_versions() -> dict[str, str]:
@@ -834,14 +873,15 @@ class SimulationResult:
             success=self.completed, message=self.message or None)
 
     def summary(self) -> dict:
-        """JSON-serialisable summary: status, message, measures, units, versions, configuration.
+        """JSON-serialisable summary: status, message, measures and their units, signal units,
+        versions, configuration.
 
         ``versions`` are those of the running environment; ``vehicle_values_sha256`` is
         :func:`vehicle_values_sha256` of the vehicle's values.
         """
         values = self.config.get("vehicle", {}).get("values")
         return {"status": self.status, "message": self.message, "metrics": self.metrics,
-                "units": self.units, "versions": environment_versions(),
+                "metric_units": {k: metric_unit(k) for k in self.metrics}, "units": self.units, "versions": environment_versions(),
                 "vehicle_values_sha256": (vehicle_values_sha256(values)
                                           if values is not None else None),
                 "config": self.config}
