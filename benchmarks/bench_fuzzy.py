@@ -1,12 +1,16 @@
-"""Benchmark of the interval type-2 fuzzy logic kernels (fahv.fuzzy) against PyIT2FLS and ferrifuzz.
+"""Benchmark of the interval type-2 fuzzy logic kernels (fahv.fuzzy): before/after, and peers.
 
-Batch throughput (evaluations per second) on grids of 9, 25, 125 and 343 rules, one thread, the same
-rule base in every library (same sets, same rules, same consequents; outputs are checked to agree
-before anything is timed), plus the single-call latency of the controller's kernel ``it2_output``.
+Default: the current kernels against a baseline version of ``src/fahv/fuzzy/kernels.py`` loaded
+from git (``--baseline REV``, default the version before the caller-owned scratch replaced the
+numba internals) into a temporary module, timed in the same process, interleaved round by round,
+one thread, pinned to one CPU; best and median of the rounds. Batch throughput (evaluations per
+second of ``it2_output_batch``) on grids of 9, 25, 125 and 343 rules for every method, and the
+single-call latency of ``it2_output`` for the controller's case (p = 3, M = 27) from compiled code.
 
-    python benchmarks/bench_fuzzy.py            # full run, a few minutes
-    python benchmarks/bench_fuzzy.py --quick    # smaller samples
-    python benchmarks/bench_fuzzy.py --json results.json
+    python benchmarks/bench_fuzzy.py                  # before/after, a few minutes
+    python benchmarks/bench_fuzzy.py --quick          # smaller samples
+    python benchmarks/bench_fuzzy.py --peers          # also PyIT2FLS and ferrifuzz
+    python benchmarks/bench_fuzzy.py --json out.json  # also write the raw numbers
 
 Not a test: it prints a report (machine, agreement, evals/s, ratios) meant for
 benchmarks/README.md.
@@ -23,16 +27,27 @@ for _var in ("RAYON_NUM_THREADS", "NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENB
 
 import argparse  # noqa: E402
 import importlib.metadata as md  # noqa: E402
+import importlib.util  # noqa: E402
 import json  # noqa: E402
 import platform  # noqa: E402
+import statistics  # noqa: E402
+import subprocess  # noqa: E402
 import sys  # noqa: E402
+import tempfile  # noqa: E402
 import time  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 from numba import njit  # noqa: E402
 
 from fahv.fuzzy import METHOD_NAMES, grid_system, method_code  # noqa: E402
 from fahv.fuzzy import kernels as K  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _machine import print_machine  # noqa: E402
+
+# The kernels before the caller-owned scratch (they used numba internals; numba 0.68 runs them).
+DEFAULT_BASELINE = "49825fd^"
 
 GRIDS = [  # (rules, inputs, sets per input)
     (9, 2, 3),
@@ -88,6 +103,137 @@ def best_time(fn, repeats: int) -> float:
 
 
 # ------------------------------------------------------------------------------------------------
+# Before/after: the baseline kernels from git, timed in the same process
+# ------------------------------------------------------------------------------------------------
+
+def load_baseline(rev: str):
+    """Import ``src/fahv/fuzzy/kernels.py`` at git revision ``rev`` as a separate module."""
+    root = Path(__file__).resolve().parents[1]
+    src = subprocess.run(["git", "show", f"{rev}:src/fahv/fuzzy/kernels.py"], cwd=root,
+                         check=True, capture_output=True, text=True).stdout
+    folder = Path(tempfile.mkdtemp(prefix="fahv_kernels_baseline_"))
+    path = folder / "fahv_kernels_baseline.py"
+    path.write_text(src)
+    spec = importlib.util.spec_from_file_location("fahv_kernels_baseline", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _latency_loop_for(kern, with_work: bool):
+    f = kern.it2_output
+    if with_work:
+        @njit
+        def loop(n, X, kinds, mf, rules, theta, method, phi, work):
+            s = 0.0
+            B = X.shape[0]
+            for k in range(n):
+                s += f(X[k % B], kinds, mf, rules, theta, method, phi, work)
+            return s
+        return loop
+
+    @njit
+    def loop0(n, X, kinds, mf, rules, theta, method, phi):
+        s = 0.0
+        B = X.shape[0]
+        for k in range(n):
+            s += f(X[k % B], kinds, mf, rules, theta, method, phi)
+        return s
+    return loop0
+
+
+def _interleaved(pairs: dict, rounds: int) -> dict:
+    """Time each case's (before, after) callables alternately, ``rounds`` times each."""
+    times = {key: ([], []) for key in pairs}
+    for r in range(rounds):
+        for key, (before, after) in pairs.items():
+            order = ((0, before), (1, after)) if r % 2 == 0 else ((1, after), (0, before))
+            for slot, fn in order:
+                t0 = time.perf_counter()
+                fn()
+                times[key][slot].append(time.perf_counter() - t0)
+    return times
+
+
+def compare(base, quick: bool) -> dict:
+    rounds = 3 if quick else 9
+    rng = np.random.default_rng(7)
+    out = {"rounds": rounds, "latency_ns": {}, "batch_evals_per_s": {}}
+    # Single-call latency, the controller's case.
+    fls = grid_system([(7600.0, 9100.0), (-0.02, 0.08), (-0.03, 0.03)], n_sets=3,
+                      sigma_ratio=SIGMA_RATIO, width=WIDTH)
+    kinds, mf, rules = fls.packed()
+    X = rng.uniform([7500, -0.03, -0.04], [9200, 0.09, 0.04], size=(1024, 3))
+    phi = np.empty(27)
+    work = np.empty(K.it2_work_size(kinds, rules))
+    old_loop = _latency_loop_for(base, False)
+    new_loop = _latency_loop_for(K, True)
+    n = 20_000 if quick else 100_000
+    pairs = {}
+    for label, theta in (("random theta", rng.normal(size=27)), ("theta = 0", np.zeros(27))):
+        for name in METHOD_NAMES:
+            code = method_code(name)
+            old_loop(10, X, kinds, mf, rules, theta, code, phi)
+            new_loop(10, X, kinds, mf, rules, theta, code, phi, work)
+            pairs[("latency", f"{name}, {label}")] = (
+                lambda th=theta, c=code: old_loop(n, X, kinds, mf, rules, th, c, phi),
+                lambda th=theta, c=code: new_loop(n, X, kinds, mf, rules, th, c, phi, work))
+    # Batch throughput.
+    B = 5_000 if quick else 20_000
+    for M, p, ns in GRIDS:
+        f = make_fls(p, ns)
+        k_, m_, r_ = f.packed()
+        th = rng.normal(size=M) * 2.0
+        XB = np.ascontiguousarray(rng.uniform(-1.1, 1.1, size=(B, p)))
+        y0, y1 = np.empty(B), np.empty(B)
+        p0, p1 = np.empty((B, M)), np.empty((B, M))
+        for name in METHOD_NAMES:
+            code = method_code(name)
+            base.it2_output_batch(XB, k_, m_, r_, th, code, y0, p0)
+            K.it2_output_batch(XB, k_, m_, r_, th, code, y1, p1)
+            out.setdefault("batch_max_abs_diff", {})[f"{M} {name}"] = float(np.abs(y1 - y0).max())
+            pairs[("batch", f"{M} {name}")] = (
+                lambda a=(XB, k_, m_, r_, th, code, y0, p0): base.it2_output_batch(*a),
+                lambda a=(XB, k_, m_, r_, th, code, y1, p1): K.it2_output_batch(*a))
+    times = _interleaved(pairs, rounds)
+    for (kind, label), (t0, t1) in times.items():
+        if kind == "latency":
+            out["latency_ns"][label] = {
+                "before_best": 1e9 * min(t0) / n, "after_best": 1e9 * min(t1) / n,
+                "before_median": 1e9 * statistics.median(t0) / n,
+                "after_median": 1e9 * statistics.median(t1) / n}
+        else:
+            out["batch_evals_per_s"][label] = {
+                "before_best": B / min(t0), "after_best": B / min(t1),
+                "before_median": B / statistics.median(t0),
+                "after_median": B / statistics.median(t1)}
+    return out
+
+
+def report_compare(res) -> str:
+    lines = [f"## Before/after, same process, {res['rounds']} interleaved rounds (best; median)", "",
+             "Single-call latency of `it2_output` (p = 3, 3 sets each, M = 27), ns per call "
+             "from compiled code; after: with caller-owned `work`.", "",
+             "| method | before best | after best | after/before best | before median "
+             "| after median | after/before median |", "|---|---:|---:|---:|---:|---:|---:|"]
+    for k, v in res["latency_ns"].items():
+        lines.append(f"| {k} | {v['before_best']:.0f} | {v['after_best']:.0f} | "
+                     f"{v['after_best'] / v['before_best']:.3f} | {v['before_median']:.0f} | "
+                     f"{v['after_median']:.0f} | {v['after_median'] / v['before_median']:.3f} |")
+    lines += ["", "Batch throughput of `it2_output_batch`, evaluations per second (y and phi), "
+              "one thread.", "",
+              "| rules, method | before best | after best | after/before best | before median "
+              "| after median | after/before median |", "|---|---:|---:|---:|---:|---:|---:|"]
+    for k, v in res["batch_evals_per_s"].items():
+        lines.append(f"| {k} | {fmt(v['before_best'])} | {fmt(v['after_best'])} | "
+                     f"{v['after_best'] / v['before_best']:.3f} | {fmt(v['before_median'])} | "
+                     f"{fmt(v['after_median'])} | {v['after_median'] / v['before_median']:.3f} |")
+    worst = max(res["batch_max_abs_diff"].values())
+    lines += ["", f"Largest |y_after - y_before| over the batches: {worst:.1e}."]
+    return "\n".join(lines)
+
+
+# ------------------------------------------------------------------------------------------------
 # The same rule base in the three libraries
 # ------------------------------------------------------------------------------------------------
 
@@ -140,11 +286,11 @@ def make_ferrifuzz(fls, theta):
 # ------------------------------------------------------------------------------------------------
 
 @njit(cache=True)
-def _latency_loop(n, X, kinds, mf, rules, theta, method, phi):
+def _latency_loop(n, X, kinds, mf, rules, theta, method, phi, work):
     s = 0.0
     B = X.shape[0]
     for k in range(n):
-        s += K.it2_output(X[k % B], kinds, mf, rules, theta, method, phi)
+        s += K.it2_output(X[k % B], kinds, mf, rules, theta, method, phi, work)
     return s
 
 
@@ -155,19 +301,21 @@ def latency(quick: bool) -> dict:
     rng = np.random.default_rng(1)
     X = rng.uniform([7500, -0.03, -0.04], [9200, 0.09, 0.04], size=(1024, 3))
     phi = np.empty(27)
+    work = np.empty(K.it2_work_size(kinds, rules))
     n = 50_000 if quick else 200_000
     res = {}
     for label, theta in (("random theta", rng.normal(size=27)), ("theta = 0", np.zeros(27))):
         for name in METHOD_NAMES:
             code = method_code(name)
-            _latency_loop(10, X, kinds, mf, rules, theta, code, phi)
-            t = best_time(lambda: _latency_loop(n, X, kinds, mf, rules, theta, code, phi), 7)
+            _latency_loop(10, X, kinds, mf, rules, theta, code, phi, work)
+            t = best_time(lambda: _latency_loop(n, X, kinds, mf, rules, theta, code, phi, work), 7)
             res[f"{name}, {label}"] = 1e9 * t / n
     # From Python (numba dispatch included), for reference.
     x = X[0]
     theta = rng.normal(size=27)
     m = 20_000
-    t = best_time(lambda: [K.it2_output(x, kinds, mf, rules, theta, 0, phi) for _ in range(m)], 3)
+    t = best_time(lambda: [K.it2_output(x, kinds, mf, rules, theta, 0, phi, work)
+                           for _ in range(m)], 3)
     res["exact, called from Python"] = 1e9 * t / m
     return res
 
@@ -292,19 +440,29 @@ def report(info, res, lat) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller samples")
+    ap.add_argument("--baseline", default=DEFAULT_BASELINE,
+                    help=f"git revision of the kernels to compare with (default {DEFAULT_BASELINE})")
+    ap.add_argument("--peers", action="store_true", help="also time PyIT2FLS and ferrifuzz")
     ap.add_argument("--json", help="also write the results to this JSON file")
     args = ap.parse_args(argv)
     pin = pin_one_cpu()
     info = machine_info(pin)
     print("fahv.fuzzy benchmark,", pin, flush=True)
-    res = run(args.quick)
-    lat = latency(args.quick)
-    text = report(info, res, lat)
+    print_machine()
+    base = load_baseline(args.baseline)
+    cmp_res = compare(base, args.quick)
+    text = f"Baseline: kernels.py at {args.baseline}\n\n" + report_compare(cmp_res)
+    data = {"machine": info, "baseline": args.baseline, "compare": cmp_res}
+    if args.peers:
+        res = run(args.quick)
+        lat = latency(args.quick)
+        text += "\n\n" + report(info, res, lat)
+        data.update({"throughput": res, "latency_ns": lat})
     print()
     print(text)
     if args.json:
         with open(args.json, "w") as fh:
-            json.dump({"machine": info, "throughput": res, "latency_ns": lat}, fh, indent=2)
+            json.dump(data, fh, indent=2)
     return 0
 
 

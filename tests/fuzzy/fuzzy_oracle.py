@@ -67,7 +67,7 @@ def firing_reference(x, kinds, mf, rules):
     for r in range(M):
         for i in range(p):
             j = rules[r, i]
-            c1, c2, s_lo, s_hi = mf[i, j]
+            c1, c2, s_lo, s_hi = mf[i, j, :4]
             if kinds[i, j] == 0:
                 lo, hi = grades_std(x[i], c1, s_lo, s_hi)
             else:

@@ -113,9 +113,9 @@ def test_grid_system_structure_and_packing():
     assert [s.name for s in V.sets] == ["low", "medium", "high"]
     assert V.sets[0].sigma_hi == 375.0 and V.sets[0].sigma_lo == 187.5
     kinds, mf, rules = fls.packed()
-    assert kinds.shape == (3, 3) and mf.shape == (3, 3, 4) and rules.shape == (27, 3)
+    assert kinds.shape == (3, 3) and mf.shape == (3, 3, K.N_MF_PARAMS) and rules.shape == (27, 3)
     assert kinds.dtype == np.int64 and rules.dtype == np.int64 and mf.dtype == np.float64
-    np.testing.assert_array_equal(mf[0, 1], [8350.0, 8350.0, 187.5, 375.0])
+    np.testing.assert_array_equal(mf[0, 1], [8350.0, 8350.0, 187.5, 375.0, 0.0, 0.0, 0.0])
     np.testing.assert_array_equal(rules[5], [0, 1, 2])       # last input fastest
     assert not rules.flags.writeable
     assert pack_system(fls) is fls.packed()

@@ -29,7 +29,8 @@ FLOOR = 4 * 5e-324
 N_FIRING = {"default": 400, "slow": 100_000}
 N_SYSTEM = {"default": 120, "slow": 10_000}
 
-# Largest error seen per method and quantity, as a fraction of max|theta| (printed in slow mode).
+# Largest error seen per method and quantity, as a fraction of max|theta| (printed in slow mode;
+# cases with a subnormal max|theta| are checked against FLOOR only and not recorded).
 WORST: dict = {}
 
 
@@ -63,7 +64,7 @@ def _compare(method, ref, Yl, Yr, tol, scale, y, yl, yr, kl, kr, phi):
     e_kr = abs(ref.value(int(kr), False) - Yr)
     ex_phi = ref.phi(int(kl), int(kr))
     e_phi = max(abs(Fraction(float(a)) - b) for a, b in zip(phi, ex_phi))
-    if scale > 0:
+    if scale > 1e-290:      # (for subnormal theta only the absolute FLOOR is meaningful)
         for what, e in (("y_l", e_l), ("y_r", e_r), ("y", e_y), ("switch", max(e_kl, e_kr))):
             _record(method, what, float(e / Fraction(scale)))
     _record(method, "phi", float(e_phi))

@@ -1,8 +1,10 @@
-"""Interval type-2 fuzzy logic systems (SPEC section 3, paper section IV).
+"""Interval type-2 fuzzy logic systems (paper section IV).
 
-The approximators of the controller: Gaussian IT2 sets with uncertain standard deviation or mean,
-grid or explicit rule bases, product t-norm firing intervals and centre-of-sets type reduction, with
-output ``y = theta^T phi(x)`` of equation (17) and the regressor ``phi`` the adaptive laws use.
+The approximators of the controller and a general IT2 library: Gaussian (uncertain standard
+deviation or mean) and trapezoidal/triangular IT2 sets, grid or explicit rule bases, constant or
+linear (first-order TSK) consequents, product t-norm firing intervals and centre-of-sets type
+reduction, with output ``y = theta^T phi(x)`` of equation (17) and the regressor ``phi`` the
+adaptive laws use.
 
 Python API (this module)::
 
@@ -11,14 +13,19 @@ Python API (this module)::
                       names=["V", "alpha", "gamma"])
     out = fls.evaluate([8000.0, 0.02, 0.0], theta=theta)      # out.y, out.y_l, out.y_r, out.phi
     kinds, mf, rules = fls.packed()                          # arrays for the compiled kernels
+    fls.to_toml("approximator.toml"); load_system("approximator.toml")
+    plot_sets(fls, "V"); plot_surface(fls, inputs=["V", "alpha"])
 
 Compiled kernels for numba code: :mod:`fahv.fuzzy.kernels` (``it2_output``, ``it2_full``,
-``it2_output_batch``, ``it2_full_batch``, ``type_reduce``, ``firing_interval`` ...).
+``it2_work_size``, ``it2_output_batch``, ``it2_full_batch``, ``type_reduce`` ...).
 """
 
 from fahv.fuzzy import kernels
-from fahv.fuzzy.sets import GaussianUncertainMean, GaussianUncertainStd, IT2Set
+from fahv.fuzzy.plotting import plot_sets, plot_surface
+from fahv.fuzzy.sets import (GaussianUncertainMean, GaussianUncertainStd, IT2Set, TrapezoidalIT2,
+                             triangular_it2)
 from fahv.fuzzy.system import (
+    CONSEQUENTS,
     IT2FLS,
     METHOD_NAMES,
     InputVariable,
@@ -28,6 +35,7 @@ from fahv.fuzzy.system import (
     WuMendelBounds,
     default_set_names,
     grid_system,
+    load_system,
     method_code,
     pack_system,
     type_reduce,
@@ -35,8 +43,9 @@ from fahv.fuzzy.system import (
 )
 
 __all__ = [
-    "kernels", "GaussianUncertainStd", "GaussianUncertainMean", "IT2Set", "InputVariable",
-    "RuleBase", "IT2FLS", "IT2Output", "PackedSystem", "WuMendelBounds", "METHOD_NAMES",
-    "method_code", "grid_system", "pack_system", "type_reduce", "wu_mendel_bounds",
-    "default_set_names",
+    "kernels", "GaussianUncertainStd", "GaussianUncertainMean", "TrapezoidalIT2",
+    "triangular_it2", "IT2Set", "InputVariable", "RuleBase", "IT2FLS", "IT2Output",
+    "PackedSystem", "WuMendelBounds", "METHOD_NAMES", "CONSEQUENTS", "method_code", "grid_system",
+    "pack_system", "type_reduce", "wu_mendel_bounds", "default_set_names", "load_system",
+    "plot_sets", "plot_surface",
 ]

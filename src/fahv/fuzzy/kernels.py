@@ -781,24 +781,33 @@ def _side_sums(M, w, ts, below, above, k, tau, rescale):
     ``f`` is ``w[below:]`` below the switch point and ``w[above:]`` from it on. The caller picks
     ``tau`` between the two sides, so every term is >= 0 and both sums are exact to a few ulps;
     sign(P - N) = sign(tau - y(k)) then holds whenever it is not a near-tie. With ``rescale``
-    every weight is first multiplied by the power of two that brings the largest one to [0.5, 1),
-    so that subnormal weights keep their bits.
+    (tiny firing) both sums are returned in units of the largest term: every term is formed from
+    the mantissas and exponents of its factors, so a term of subnormal weight times a difference
+    below 1 is not lost to underflow (it can be all that decides the sign).
     """
     if rescale:
-        m = 0.0
-        for i in range(k):
-            m = max(m, w[below, i])
-        for i in range(k, M):
-            m = max(m, w[above, i])
-        if m > 0.0:
-            ex = -math.frexp(m)[1]
-            P = 0.0
-            N = 0.0
-            for i in range(k):
-                P += math.ldexp(w[below, i], ex) * (tau - w[ts, i])
-            for i in range(k, M):
-                N += math.ldexp(w[above, i], ex) * (w[ts, i] - tau)
+        top = -100000
+        for i in range(M):
+            f = w[below, i] if i < k else w[above, i]
+            d = tau - w[ts, i] if i < k else w[ts, i] - tau
+            if f > 0.0 and d > 0.0:
+                top = max(top, math.frexp(f)[1] + math.frexp(d)[1])
+        P = 0.0
+        N = 0.0
+        if top == -100000:
             return P, N
+        for i in range(M):
+            f = w[below, i] if i < k else w[above, i]
+            d = tau - w[ts, i] if i < k else w[ts, i] - tau
+            if f > 0.0 and d > 0.0:
+                mf_, ef = math.frexp(f)
+                md, ed = math.frexp(d)
+                term = math.ldexp(mf_ * md, ef + ed - top)
+                if i < k:
+                    P += term
+                else:
+                    N += term
+        return P, N
     P = 0.0
     N = 0.0
     for i in range(k):
@@ -816,8 +825,9 @@ def _settle(M, w, ts, ls, us, k, left, rescale):
     move towards the better value exactly when the neighbouring group's theta lies on the other
     side of y(k). That is decided by sign(P - N) of :func:`_side_sums` — sums of non-negative
     terms — instead of comparing a rounded y(k) with theta, which goes wrong by one ulp when y(k)
-    sits on a consequent (one rule's firing swamping the others'). Moves down also on equality,
-    so that the lowest of equal switch points is kept.
+    sits on a consequent (one rule's firing swamping the others'). Moves down also on equality
+    (P = N > 0), so that the lowest of equal switch points is kept; P = N = 0 (terms that may
+    have underflowed) decides nothing.
     """
     below = us if left else ls
     above = ls if left else us
@@ -828,7 +838,8 @@ def _settle(M, w, ts, ls, us, k, left, rescale):
     while k > 0:
         tau = w[ts, k - 1]
         P, N = _side_sums(M, w, ts, below, above, k, tau, rescale)
-        if not P >= N:
+        if not P >= N or (P == 0.0 and N == 0.0):
+            # (P = N = 0 carries no information: terms may have underflowed; stay.)
             break
         k -= 1
         while k > 0 and w[ts, k - 1] == tau:
@@ -1046,13 +1057,13 @@ def _finish_switch(M, w, ts, ls, us, iw, order, kl, kr, phi, po):
 
 @_helper
 def _scale_exponent(M, w, below, above, k):
-    """-e with 2^e just above the largest weight of switch point k (0 if all weights are 0)."""
+    """Exponent that brings the largest weight of switch point k to [1, 2) (0 if all are 0)."""
     m = 0.0
     for i in range(k):
         m = max(m, w[below, i])
     for i in range(k, M):
         m = max(m, w[above, i])
-    return -math.frexp(m)[1] if m > 0.0 else 0
+    return 1 - math.frexp(m)[1] if m > 0.0 else 0
 
 
 @_helper

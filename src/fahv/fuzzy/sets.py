@@ -1,13 +1,17 @@
-"""Interval type-2 Gaussian fuzzy sets (SPEC section 3).
+"""Interval type-2 fuzzy sets: Gaussian (uncertain standard deviation or mean) and trapezoidal.
 
-Two kinds, both frozen dataclasses that evaluate their lower and upper membership functions on
-scalars or arrays:
+Frozen dataclasses that evaluate their lower and upper membership functions on scalars or arrays:
 
 * :class:`GaussianUncertainStd` — centre ``c``, standard deviation in ``[sigma_lo, sigma_hi]``:
   upper MF ``exp(-(x - c)^2 / (2 sigma_hi^2))``, lower MF the same with ``sigma_lo``.
 * :class:`GaussianUncertainMean` — mean in ``[mean_lo, mean_hi]``, standard deviation ``sigma``:
   upper MF 1 between the means and the one-sided Gaussians outside, lower MF the smaller of the
   two Gaussians.
+* :class:`TrapezoidalIT2` (and :func:`triangular_it2`, a trapezoid with one peak) — MATLAB's
+  ``fismftype2`` convention for ``trapmf``/``trimf``: the upper MF is the trapezoid with feet
+  ``a, d`` and shoulders ``b, c``; the lower MF is ``lower_scale`` times the same shape whose feet
+  are moved in to where the upper MF equals ``lower_lag`` (left and right lags may differ), so
+  the lower MF becomes positive where the upper MF exceeds the lag and peaks at ``lower_scale``.
 
 The area between the two MFs is the footprint of uncertainty (FOU).
 """
@@ -20,9 +24,10 @@ from typing import ClassVar, Union
 
 import numpy as np
 
-from fahv.fuzzy.kernels import KIND_UNCERTAIN_MEAN, KIND_UNCERTAIN_STD
+from fahv.fuzzy.kernels import KIND_TRAPEZOID, KIND_UNCERTAIN_MEAN, KIND_UNCERTAIN_STD
 
-__all__ = ["GaussianUncertainStd", "GaussianUncertainMean", "IT2Set"]
+__all__ = ["GaussianUncertainStd", "GaussianUncertainMean", "TrapezoidalIT2", "triangular_it2",
+           "IT2Set"]
 
 
 def _finite(name: str, value: object) -> float:
@@ -168,4 +173,121 @@ class GaussianUncertainMean:
         return (self.mean_lo - width * self.sigma, self.mean_hi + width * self.sigma)
 
 
-IT2Set = Union[GaussianUncertainStd, GaussianUncertainMean]
+def _trap(x, a, b, c, d):
+    x = np.asarray(x, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        left = np.where(x <= a, 0.0, (x - a) / (b - a)) if b > a else (x >= a).astype(float)
+        right = np.where(x >= d, 0.0, (d - x) / (d - c)) if d > c else (x <= d).astype(float)
+    return np.clip(np.minimum(left, right), 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class TrapezoidalIT2:
+    """Trapezoidal IT2 set in MATLAB's ``fismftype2`` convention (``trapmf``; ``trimf`` if b == c).
+
+    Parameters
+    ----------
+    a, b, c, d : float
+        Upper MF: feet ``a``, ``d`` and shoulders ``b``, ``c``, ``a <= b <= c <= d``, ``a < d``.
+    lower_scale : float
+        Height of the lower MF, in (0, 1] (MATLAB's ``LowerScale``).
+    lower_lag : float or (float, float)
+        Upper-MF value at which the lower MF starts to rise, in [0, 1): one value for both sides
+        or ``(left, right)`` (MATLAB's ``LowerLag``). The lower MF's feet are
+        ``a + lag_left (b - a)`` and ``d - lag_right (d - c)``; its shoulders are ``b``, ``c``.
+    name : str
+        Linguistic label, used by rules and plots.
+    """
+
+    a: float
+    b: float
+    c: float
+    d: float
+    lower_scale: float = 1.0
+    lower_lag: float | tuple[float, float] = 0.2
+    name: str = ""
+
+    kind: ClassVar[int] = KIND_TRAPEZOID
+
+    def __post_init__(self) -> None:
+        a, b, c, d = (_finite(n, v) for n, v in zip("abcd", (self.a, self.b, self.c, self.d)))
+        if not (a <= b <= c <= d) or not a < d:
+            raise ValueError(f"trapezoid corners must satisfy a <= b <= c <= d and a < d, got "
+                             f"a={a!r}, b={b!r}, c={c!r}, d={d!r}")
+        h = _finite("lower_scale", self.lower_scale)
+        if not 0.0 < h <= 1.0:
+            raise ValueError(f"lower_scale must be in (0, 1], got {h!r}")
+        lag = self.lower_lag
+        lags = tuple(lag) if isinstance(lag, (tuple, list, np.ndarray)) else (lag, lag)
+        if len(lags) != 2:
+            raise ValueError(f"lower_lag must be one value or (left, right), got {lag!r}")
+        lags = tuple(_finite("lower_lag", v) for v in lags)
+        for v in lags:
+            if not 0.0 <= v < 1.0:
+                raise ValueError(f"lower_lag values must be in [0, 1), got {lag!r}")
+        for n, v in zip("abcd", (a, b, c, d)):
+            object.__setattr__(self, n, v)
+        object.__setattr__(self, "lower_scale", h)
+        object.__setattr__(self, "lower_lag", lags)
+        object.__setattr__(self, "name", str(self.name))
+
+    @property
+    def lower_feet(self) -> tuple[float, float]:
+        """Feet of the lower MF: where the upper MF equals the left and right lag."""
+        lag_l, lag_r = self.lower_lag
+        return self.a + lag_l * (self.b - self.a), self.d - lag_r * (self.d - self.c)
+
+    @property
+    def center(self) -> float:
+        """Midpoint of the shoulders."""
+        return 0.5 * (self.b + self.c)
+
+    @property
+    def params(self) -> tuple[float, ...]:
+        """The packed row ``[a, b, c, d, a_lo, d_lo, h]`` of the kernels' ``mf`` array."""
+        a_lo, d_lo = self.lower_feet
+        return (self.a, self.b, self.c, self.d, a_lo, d_lo, self.lower_scale)
+
+    def upper(self, x):
+        """Upper membership function at ``x`` (scalar or array)."""
+        return _out(x, _trap(x, self.a, self.b, self.c, self.d))
+
+    def lower(self, x):
+        """Lower membership function at ``x`` (scalar or array)."""
+        a_lo, d_lo = self.lower_feet
+        return _out(x, self.lower_scale * _trap(x, a_lo, self.b, self.c, d_lo))
+
+    def __call__(self, x):
+        """``(lower, upper)`` membership grades at ``x``."""
+        return self.lower(x), self.upper(x)
+
+    def span(self, width: float = 0.1) -> tuple[float, float]:
+        """An interval holding the support, widened by ``width`` of its length on each side."""
+        m = width * (self.d - self.a)
+        return (self.a - m, self.d + m)
+
+
+def triangular_it2(a: float, b: float, c: float, lower_scale: float = 1.0,
+                   lower_lag: float | tuple[float, float] = 0.2, name: str = "") -> TrapezoidalIT2:
+    """Triangular IT2 set (MATLAB ``trimf`` with ``LowerScale``/``LowerLag``): feet a, c, peak b.
+
+    Parameters
+    ----------
+    a, b, c : float
+        Feet ``a``, ``c`` and peak ``b`` of the upper MF, ``a <= b <= c``, ``a < c``.
+    lower_scale : float
+        Height of the lower MF, in (0, 1].
+    lower_lag : float or (float, float)
+        Upper-MF value at which the lower MF starts to rise, in [0, 1).
+    name : str
+        Linguistic label.
+
+    Returns
+    -------
+    TrapezoidalIT2
+        The trapezoid with both shoulders at ``b``.
+    """
+    return TrapezoidalIT2(a, b, b, c, lower_scale, lower_lag, name)
+
+
+IT2Set = Union[GaussianUncertainStd, GaussianUncertainMean, TrapezoidalIT2]

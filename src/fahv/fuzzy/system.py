@@ -1,9 +1,10 @@
 """Interval type-2 fuzzy logic systems: inputs, rule bases, the system and its evaluation.
 
-A system (SPEC section 3, paper section IV) has ``p`` inputs, each with interval type-2 Gaussian
-sets; ``M`` rules, each choosing one set per input; crisp consequent centroids ``theta`` (the
-adaptive parameters); product t-norm firing intervals and centre-of-sets type reduction. Its output
-is equation (17) of the paper,
+A system (paper section IV) has ``p`` inputs, each with interval type-2 sets (Gaussian or
+trapezoidal); ``M`` rules, each choosing one set per input; consequents that are crisp centroids
+``theta`` (zero-order TSK, the adaptive parameters) or linear functions of the inputs (first-order
+TSK, as MATLAB's ``sugfistype2``); product t-norm firing intervals and centre-of-sets type
+reduction. Its output is equation (17) of the paper,
 
     y = (y_l + y_r) / 2 = theta^T phi(x),  phi = (xi_l + xi_r) / 2,
 
@@ -27,13 +28,16 @@ from typing import Any, Iterable, Mapping, NamedTuple, Sequence
 import numpy as np
 
 from fahv.fuzzy import kernels as _k
-from fahv.fuzzy.sets import GaussianUncertainMean, GaussianUncertainStd, IT2Set
+from fahv.fuzzy.sets import GaussianUncertainMean, GaussianUncertainStd, IT2Set, TrapezoidalIT2
 
 __all__ = [
     "METHOD_NAMES", "method_code", "InputVariable", "RuleBase", "IT2FLS", "IT2Output",
     "PackedSystem", "WuMendelBounds", "pack_system", "grid_system", "type_reduce",
-    "wu_mendel_bounds", "default_set_names",
+    "wu_mendel_bounds", "default_set_names", "CONSEQUENTS", "load_system",
 ]
+
+CONSEQUENTS: tuple[str, ...] = ("constant", "linear")
+"""Consequent kinds: zero-order TSK (theta (M,)) and first-order TSK (theta (M, p + 1))."""
 
 METHOD_NAMES: tuple[str, ...] = ("exact", "km", "ekm", "eiasc", "nie-tan", "wu-mendel")
 _METHOD_CODES = {
@@ -77,7 +81,7 @@ class InputVariable:
     ----------
     name : str
         Input name (``"V"``, ``"alpha"`` ...).
-    sets : sequence of GaussianUncertainStd or GaussianUncertainMean
+    sets : sequence of GaussianUncertainStd, GaussianUncertainMean or TrapezoidalIT2
         The sets, in the order rules index them.
     bounds : (float, float), optional
         Universe of discourse, used for plots and grids only (inputs outside are allowed).
@@ -92,9 +96,10 @@ class InputVariable:
         if not sets:
             raise ValueError(f"input {self.name!r}: sets must not be empty")
         for j, s in enumerate(sets):
-            if not isinstance(s, (GaussianUncertainStd, GaussianUncertainMean)):
-                raise ValueError(f"input {self.name!r}: sets[{j}] must be a GaussianUncertainStd "
-                                 f"or GaussianUncertainMean, got {type(s).__name__}")
+            if not isinstance(s, (GaussianUncertainStd, GaussianUncertainMean, TrapezoidalIT2)):
+                raise ValueError(f"input {self.name!r}: sets[{j}] must be a GaussianUncertainStd, "
+                                 f"GaussianUncertainMean or TrapezoidalIT2, got "
+                                 f"{type(s).__name__}")
         labels = [s.name for s in sets if s.name]
         if len(labels) != len(set(labels)):
             raise ValueError(f"input {self.name!r}: set names must be unique, got {labels}")
@@ -221,7 +226,7 @@ class PackedSystem(NamedTuple):
     kinds: np.ndarray
     """int64 (p, nmax): set kinds, ``KIND_NONE`` (-1) for padding."""
     mf: np.ndarray
-    """float64 (p, nmax, 4): set parameters."""
+    """float64 (p, nmax, N_MF_PARAMS): set parameters."""
     rules: np.ndarray
     """int64 (M, p): set index of each input in each rule."""
 
@@ -271,11 +276,14 @@ class IT2Output:
 # The system
 # --------------------------------------------------------------------------------------------
 
-def _as_theta(theta, M: int, what: str = "theta") -> np.ndarray:
+def _as_theta(theta, M: int, what: str = "theta", p: int | None = None) -> np.ndarray:
     t = np.ascontiguousarray(theta, dtype=np.float64)
-    if t.shape != (M,):
+    if p is None and t.shape != (M,):
         raise ValueError(f"{what} must have shape ({M},) (one consequent per rule), "
                          f"got {t.shape}")
+    if p is not None and t.shape != (M, p + 1):
+        raise ValueError(f"{what} of a first-order (linear) system must have shape ({M}, {p + 1}) "
+                         f"(per rule: constant, then one coefficient per input), got {t.shape}")
     if not np.all(np.isfinite(t)):
         raise ValueError(f"{what} must be finite")
     return t
@@ -286,11 +294,13 @@ def _pack(inputs: Sequence[InputVariable], rules: RuleBase) -> PackedSystem:
     nmax = max(v.n_sets for v in inputs)
     kinds = np.full((p, nmax), _k.KIND_NONE, dtype=np.int64)
     # Padding gets harmless parameters; rules never reference it.
-    mf = np.tile(np.array([0.0, 0.0, 1.0, 1.0]), (p, nmax, 1))
+    mf = np.zeros((p, nmax, _k.N_MF_PARAMS))
+    mf[:, :, 2:4] = 1.0
     for i, v in enumerate(inputs):
         for j, s in enumerate(v.sets):
             kinds[i, j] = s.kind
-            mf[i, j] = s.params
+            row = s.params
+            mf[i, j, :len(row)] = row
     arr = rules.array
     for a in (kinds, mf, arr):
         a.setflags(write=False)
@@ -307,11 +317,18 @@ class IT2FLS:
         The ``p`` inputs.
     rules : RuleBase
         The ``M`` rules' antecedents.
-    theta : array_like (M,), optional
-        Consequent centroids (default zeros). They are the adaptive parameters: every evaluation
-        method also takes ``theta`` as an argument, so one system serves any parameter vector.
+    theta : array_like (M,) or (M, p + 1), optional
+        Consequents (default zeros). For ``consequent="constant"`` the centroids (M,), the
+        adaptive parameters; for ``"linear"`` (first-order TSK) row r holds
+        ``[c_r0, c_r1, ..., c_rp]`` and rule r concludes ``c_r0 + c_r1 x_1 + ... + c_rp x_p``.
+        Every evaluation method also takes ``theta`` as an argument, so one system serves any
+        parameter vector.
     method : str
         Default type-reduction method: one of :data:`METHOD_NAMES`.
+    consequent : {"constant", "linear"}
+        Zero-order (crisp centroids) or first-order TSK consequents. For a linear system the
+        type reduction runs on the rule outputs at ``x``, ``y = sum_r phi_r (c_r0 + c_r x)``, and
+        ``dy/dc_r = phi_r [1, x]`` wherever the switch points do not change.
 
     Examples
     --------
@@ -325,6 +342,7 @@ class IT2FLS:
     rules: RuleBase
     theta: np.ndarray | None = None
     method: str = "exact"
+    consequent: str = "constant"
 
     def __post_init__(self) -> None:
         inputs = tuple(self.inputs)
@@ -348,8 +366,15 @@ class IT2FLS:
                 r = int(np.argmax(bad))
                 raise ValueError(f"rule {r} uses set {arr[r, i]} of input {v.name!r}, which has "
                                  f"{v.n_sets} sets (0..{v.n_sets - 1})")
+        cons = str(self.consequent).strip().lower()
+        if cons not in CONSEQUENTS:
+            raise ValueError(f"unknown consequent {self.consequent!r}; allowed: "
+                             f"{', '.join(CONSEQUENTS)}")
+        object.__setattr__(self, "consequent", cons)
         M = self.rules.n_rules
-        theta = np.zeros(M) if self.theta is None else _as_theta(self.theta, M).copy()
+        pc = len(inputs) if cons == "linear" else None
+        shape = (M,) if pc is None else (M, pc + 1)
+        theta = np.zeros(shape) if self.theta is None else _as_theta(self.theta, M, p=pc).copy()
         theta.setflags(write=False)
         object.__setattr__(self, "inputs", inputs)
         object.__setattr__(self, "theta", theta)
@@ -386,7 +411,74 @@ class IT2FLS:
         """Rule ``r`` as text: ``IF V is low AND alpha is high THEN y = theta[r]``."""
         row = self.rules.antecedents[r]
         parts = [f"{v.name} is {v.sets[j].name or j}" for v, j in zip(self.inputs, row)]
-        return "IF " + " AND ".join(parts) + f" THEN y = {self.theta[r]:g}"
+        if self.consequent == "linear":
+            c = self.theta[r]
+            rhs = f"{c[0]:g}" + "".join(f" + {a:g} {v.name}" for a, v in zip(c[1:], self.inputs))
+        else:
+            rhs = f"{self.theta[r]:g}"
+        return "IF " + " AND ".join(parts) + f" THEN y = {rhs}"
+
+    # -- saving and loading ------------------------------------------------------------------
+
+    def to_mapping(self) -> dict:
+        """The system as nested dicts and lists (the TOML layout of :meth:`to_toml`)."""
+        inputs = []
+        for v in self.inputs:
+            sets = [_set_mapping(s) for s in v.sets]
+            entry: dict[str, Any] = {"name": v.name, "sets": sets}
+            if v.bounds is not None:
+                entry["bounds"] = list(v.bounds)
+            inputs.append(entry)
+        return {"system": {"format": "fahv.fuzzy.IT2FLS", "version": 1, "method": self.method,
+                           "consequent": self.consequent},
+                "inputs": inputs,
+                "rules": {"antecedents": [list(r) for r in self.rules.antecedents],
+                          "theta": self.theta.tolist()}}
+
+    def to_toml(self, path=None) -> str:
+        """The system as TOML text (every float exactly); also written to ``path`` if given.
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            File to write.
+
+        Returns
+        -------
+        str
+            TOML that :meth:`from_toml` reads back to an equal system.
+        """
+        from fahv.config import dump_toml
+        text = dump_toml(self.to_mapping())
+        if path is not None:
+            from pathlib import Path
+            Path(path).write_text(text)
+        return text
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any]) -> "IT2FLS":
+        """A system from the layout of :meth:`to_mapping`; errors name the key and what is allowed."""
+        return _system_from_mapping(data)
+
+    @classmethod
+    def from_toml(cls, path) -> "IT2FLS":
+        """Load a system saved by :meth:`to_toml`.
+
+        Parameters
+        ----------
+        path : str or Path
+            TOML file.
+
+        Returns
+        -------
+        IT2FLS
+        """
+        from fahv.config import read_toml
+        data = read_toml(path)
+        try:
+            return _system_from_mapping(data)
+        except ValueError as exc:
+            raise ValueError(f"{path}: {exc}") from None
 
     # -- evaluation --------------------------------------------------------------------------
 
@@ -415,13 +507,15 @@ class IT2FLS:
         ----------
         x : array_like (p,) or (B, p)
             One input vector or a batch.
-        theta : array_like (M,), optional
-            Consequent centroids; default the system's.
+        theta : array_like (M,) or (M, p + 1), optional
+            Consequents; default the system's.
         method : str, optional
             Type-reduction method; default the system's.
         """
         X, single = self._inputs(x)
-        t = self.theta if theta is None else _as_theta(theta, self.n_rules)
+        linear = self.consequent == "linear"
+        t = self.theta if theta is None else _as_theta(theta, self.n_rules,
+                                                        p=self.n_inputs if linear else None)
         name = self.method if method is None else _normalise_method(method)
         kinds, mf, rules = self.packed()
         B = X.shape[0]
@@ -432,7 +526,14 @@ class IT2FLS:
         kl = np.empty(B, np.int64)
         kr = np.empty(B, np.int64)
         phi = np.empty((B, M))
-        _k.it2_full_batch(X, kinds, mf, rules, t, _METHOD_CODES[name], y, yl, yr, kl, kr, phi)
+        if linear:
+            # Rule outputs at every row: (B, M).
+            rows = np.ascontiguousarray(t[:, 0][None, :] + X @ t[:, 1:].T)
+            _k.it2_full_batch_rows(X, kinds, mf, rules, rows, _METHOD_CODES[name], y, yl, yr, kl,
+                                   kr, phi)
+        else:
+            _k.it2_full_batch(X, kinds, mf, rules, t, _METHOD_CODES[name], y, yl, yr, kl, kr,
+                              phi)
         if single:
             return IT2Output(float(y[0]), float(yl[0]), float(yr[0]), int(kl[0]), int(kr[0]),
                              phi[0], name)
@@ -459,6 +560,91 @@ class IT2FLS:
         for b in range(X.shape[0]):
             _k.firing_interval(X[b], kinds, mf, rules, f_lo[b], f_hi[b])
         return (f_lo[0], f_hi[0]) if single else (f_lo, f_hi)
+
+
+_SET_KINDS = {
+    "gaussian-uncertain-std": (GaussianUncertainStd, ("center", "sigma_lo", "sigma_hi")),
+    "gaussian-uncertain-mean": (GaussianUncertainMean, ("mean_lo", "mean_hi", "sigma")),
+    "trapezoid": (TrapezoidalIT2, ("a", "b", "c", "d", "lower_scale", "lower_lag")),
+}
+
+
+def _set_mapping(s) -> dict:
+    for key, (cls, fields) in _SET_KINDS.items():
+        if type(s) is cls:
+            out: dict[str, Any] = {"kind": key, "name": s.name}
+            for f in fields:
+                v = getattr(s, f)
+                out[f] = list(v) if isinstance(v, tuple) else v
+            return out
+    raise ValueError(f"cannot save a set of type {type(s).__name__}")
+
+
+def _check_keys(where: str, table: Mapping[str, Any], required: Sequence[str],
+                optional: Sequence[str] = ()) -> None:
+    if not isinstance(table, Mapping):
+        raise ValueError(f"{where} must be a table, got {type(table).__name__}")
+    allowed = list(required) + list(optional)
+    unknown = sorted(set(table) - set(allowed))
+    if unknown:
+        raise ValueError(f"{where}: unknown keys {unknown}; allowed: {allowed}")
+    missing = [k for k in required if k not in table]
+    if missing:
+        raise ValueError(f"{where}: missing keys {missing}")
+
+
+def _system_from_mapping(data: Mapping[str, Any]) -> "IT2FLS":
+    _check_keys("the file", data, ("system", "inputs", "rules"))
+    sysd = data["system"]
+    _check_keys("[system]", sysd, ("format",), ("version", "method", "consequent"))
+    if sysd["format"] != "fahv.fuzzy.IT2FLS":
+        raise ValueError(f"[system] format must be 'fahv.fuzzy.IT2FLS', got {sysd['format']!r}")
+    if sysd.get("version", 1) != 1:
+        raise ValueError(f"[system] version must be 1, got {sysd.get('version')!r}")
+    if not isinstance(data["inputs"], list) or not data["inputs"]:
+        raise ValueError("[[inputs]] must be a non-empty array of tables")
+    inputs = []
+    for i, entry in enumerate(data["inputs"]):
+        where = f"inputs[{i}]"
+        _check_keys(where, entry, ("name", "sets"), ("bounds",))
+        sets = []
+        for j, sd in enumerate(entry["sets"]):
+            w = f"{where}.sets[{j}]"
+            if not isinstance(sd, Mapping) or sd.get("kind") not in _SET_KINDS:
+                raise ValueError(f"{w}: kind must be one of {list(_SET_KINDS)}, got "
+                                 f"{sd.get('kind') if isinstance(sd, Mapping) else sd!r}")
+            cls, fields = _SET_KINDS[sd["kind"]]
+            opt = ("lower_scale", "lower_lag") if cls is TrapezoidalIT2 else ()
+            _check_keys(w, sd, ("kind",) + tuple(f for f in fields if f not in opt),
+                        ("name",) + opt)
+            kwargs = {f: (tuple(sd[f]) if isinstance(sd[f], list) else sd[f])
+                      for f in fields if f in sd}
+            try:
+                sets.append(cls(name=sd.get("name", ""), **kwargs))
+            except ValueError as exc:
+                raise ValueError(f"{w}: {exc}") from None
+        bounds = tuple(entry["bounds"]) if "bounds" in entry else None
+        inputs.append(InputVariable(entry["name"], tuple(sets), bounds))
+    rules = data["rules"]
+    _check_keys("[rules]", rules, ("antecedents",), ("theta",))
+    return IT2FLS(tuple(inputs), RuleBase.from_list(rules["antecedents"]),
+                  theta=rules.get("theta"), method=sysd.get("method", "exact"),
+                  consequent=sysd.get("consequent", "constant"))
+
+
+def load_system(path) -> IT2FLS:
+    """Load a system saved with :meth:`IT2FLS.to_toml`.
+
+    Parameters
+    ----------
+    path : str or Path
+        TOML file.
+
+    Returns
+    -------
+    IT2FLS
+    """
+    return IT2FLS.from_toml(path)
 
 
 def pack_system(system: IT2FLS | Sequence[InputVariable],
