@@ -167,9 +167,10 @@ def _root(
 def _loop_cached(kernel) -> bool:
     """Whether numba's disk cache holds the compiled loop of a controller kernel.
 
-    Looks for the cache index ``loop.integrate__<tag>-*.nbi`` that :func:`fahv.sim.loop.compile_loop`
-    writes (beside ``loop.py``, or under ``NUMBA_CACHE_DIR``); an index that numba finds stale
-    still means compiling, so a ``True`` is a good guess, not a promise.
+    Looks for the cache index ``loop.integrate__<tag>-*.nbi`` that
+    :func:`fahv.sim.loop.compile_loop` writes (beside ``loop.py``, or under ``NUMBA_CACHE_DIR``);
+    an index that numba finds stale still means compiling, so ``True`` is a good guess, not a
+    promise.
     """
     import numba
 

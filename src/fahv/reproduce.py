@@ -30,7 +30,8 @@ from fahv.vehicle.uncertainty import UNCERTAINTY_CASES
 from fahv.sim.scenario import Scenario, paper_scenario
 from fahv.vehicle.parameters import VehicleParameters, default_parameters
 
-__all__ = ["reproduce_paper", "STUDY_CASES", "metrics_table_rows", "PROVENANCE_TEXT",
+__all__ = ["reproduce_paper", "STUDY_CASES", "metrics_table_rows", "metrics_data_table",
+           "METRICS_CSV_COLUMNS", "PROVENANCE_TEXT",
            "stale_patterns", "check_presets"]
 
 STUDY_CASES = ("nominal", "plus30", "minus30")
@@ -66,12 +67,57 @@ _TABLE_COLUMNS = [
 ]
 
 
+#: The columns of ``metrics.csv`` after ``preset, case, status``: run measures under their names
+#: in ``run.json``, in the same units (ft, ft/s, rad, rad/s, s; ``metrics_units.csv``), ranges as
+#: ``*_min``/``*_max`` pairs, then ``requirements_met``.
+METRICS_CSV_COLUMNS = (
+    "max_abs_e_V", "max_abs_e_V_settled", "rms_e_V_settled",
+    "max_abs_e_h", "max_abs_e_h_settled", "rms_e_h_settled",
+    "max_abs_alpha_error_settled", "max_abs_gamma_error_settled",
+    "phi_min", "phi_max", "delta_e_min", "delta_e_max", "alpha_min", "alpha_max",
+    "q_min", "q_max", "eta1_min", "eta1_max", "time_at_limit_settled",
+    "final_e_V", "final_e_h", "simulated_time", "wall_time",
+)
+
+
+def metrics_data_table(records: Sequence[dict]) -> tuple[list[str], list[str], list[list]]:
+    """``metrics.csv`` as data: column names, their units and the rows (numbers, not text).
+
+    Parameters
+    ----------
+    records : sequence of dict
+        Run records (``preset``, ``case``, ``metrics``, ``requirements``).
+
+    Returns
+    -------
+    columns : list of str
+        ``preset, case, status``, :data:`METRICS_CSV_COLUMNS`, ``requirements_met``.
+    units : list of str
+        The unit of each column (``""`` for text columns, ``1`` for ``requirements_met``).
+    rows : list of list
+        One row per run; a missing or non-finite measure is an empty cell.
+    """
+    from fahv.sim.results import metric_unit
+
+    columns = ["preset", "case", "status", *METRICS_CSV_COLUMNS, "requirements_met"]
+    units = ["", "", "", *(metric_unit(c) for c in METRICS_CSV_COLUMNS), "1"]
+    rows = []
+    for rec in records:
+        m = rec["metrics"]
+        vals = [m.get(c) for c in METRICS_CSV_COLUMNS]
+        vals = ["" if v is None or not math.isfinite(v) else repr(float(v)) for v in vals]
+        rows.append([rec["preset"], rec["case"], m["status"], *vals,
+                     int(all_met(rec["requirements"]))])
+    return columns, units, rows
+
+
 def stale_patterns() -> tuple[str, ...]:
     """The files a reproduction writes (glob patterns): removed when a new one starts."""
     runs = tuple(f"runs/*_{case}.{ext}" for case in UNCERTAINTY_CASES
                  for ext in (*RESULT_FORMATS, "json"))
     return ("fig3.png", "fig3.pdf", "fig4.png", "fig4.pdf", "fig3_*.png", "fig3_*.pdf",
-            "fig4_*.png", "fig4_*.pdf", "metrics.csv", "metrics.md", "report.md",
+            "fig4_*.png", "fig4_*.pdf", "metrics.csv", "metrics_units.csv", "metrics.md",
+            "report.md",
             "summary.json") + runs
 
 
@@ -248,16 +294,22 @@ def _reproduce(out, presets, cases, prepared, vehicle, base, formats, prof, requ
 
     header, rows = metrics_table_rows(records)
     md_table = _markdown_table(header, rows)
+    columns, units, data = metrics_data_table(records)
     buf = io.StringIO()
-    w = csv.writer(buf)
-    w.writerow(header)
-    for row in rows:
-        w.writerow(row)
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    w.writerows(data)
     with atomic_write(out / "metrics.csv", "w") as fh:
+        fh.write(buf.getvalue())
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["column", "unit"])
+    w.writerows(zip(columns, units))
+    with atomic_write(out / "metrics_units.csv", "w") as fh:
         fh.write(buf.getvalue())
     with atomic_write(out / "metrics.md", "w") as fh:
         fh.write(md_table + "\n")
-    files += [out / "metrics.csv", out / "metrics.md"]
+    files += [out / "metrics.csv", out / "metrics_units.csv", out / "metrics.md"]
     report = _report_text(records, md_table, vehicle, base, presets,
                           time.perf_counter() - t_start, prof, requirements)
     with atomic_write(out / "report.md", "w") as fh:

@@ -46,6 +46,7 @@ def test_reproduce_short(tmp_path):
     assert "paper / nominal" in report and "when: left the envelope at t =" in report
     assert "why (evidence): at t = 0 the fuzzy terms were" in report
     assert len((tmp_path / "metrics.csv").read_text().splitlines()) == 1 + 12
+    _check_metrics_table(tmp_path)
     assert "Comparison with the baseline" in report
 
 
@@ -61,3 +62,29 @@ def test_montecarlo_short(tmp_path):
     res = runner.invoke(app, ["montecarlo", "--runs", "2", "--offset", "V:10", "--out",
                               str(tmp_path / "x")])
     assert res.exit_code == 2 and "must be NAME=VALUE" in res.output
+
+
+def _check_metrics_table(folder):
+    """metrics.csv is a data table: snake_case columns, numbers, ranges as min/max columns, units
+    in metrics_units.csv, values equal to the runs' own measures."""
+    import re
+
+    import pandas as pd
+
+    df = pd.read_csv(folder / "metrics.csv")
+    assert all(re.fullmatch(r"[a-z][a-z0-9_]*", c, flags=re.I) and " " not in c
+               for c in df.columns)
+    assert {"phi_min", "phi_max", "q_min", "q_max", "delta_e_min"} <= set(df.columns)
+    assert not any("range" in c for c in df.columns)
+    for c in ("phi_min", "phi_max", "q_max", "max_abs_e_h_settled", "requirements_met"):
+        assert pd.api.types.is_numeric_dtype(df[c]), c
+    assert (df["phi_min"] <= df["phi_max"]).all()
+    units = pd.read_csv(folder / "metrics_units.csv", keep_default_na=False)
+    assert list(units["column"]) == list(df.columns)
+    u = dict(zip(units["column"], units["unit"]))
+    assert u["q_min"] == "rad/s" and u["max_abs_e_h"] == "ft" and u["phi_max"] == "1"
+    assert u["time_at_limit_settled"] == "s" and u["preset"] == ""
+    row = df[(df["preset"] == "default") & (df["case"] == "nominal")].iloc[0]
+    run = json.loads((folder / "runs" / "default_nominal.json").read_text())
+    assert row["q_min"] == run["metrics"]["q_min"]
+    assert row["max_abs_e_h_settled"] == run["metrics"]["max_abs_e_h_settled"]

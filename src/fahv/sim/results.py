@@ -35,7 +35,8 @@ __all__ = ["SimulationResult", "atomic_write", "atomic_write_via", "jsonable", "
            "md_escape", "md_code", "FileGroup", "folder_lock", "sweep_partial", "remove_stale",
            "write_manifest", "read_manifest", "check_output_folder", "file_mode",
            "STATUS_TEXT", "metrics_from_raw", "MANIFEST", "LOCK_FILE", "SIGNAL_UNITS",
-           "signal_unit", "metric_unit", "environment_versions", "vehicle_values_sha256", "MAT_STRUCT"]
+           "signal_unit", "metric_unit", "environment_versions", "vehicle_values_sha256",
+           "MAT_STRUCT"]
 
 STATUS_TEXT = {lp.STATUS_OK: "completed", lp.STATUS_NONFINITE: "non-finite",
                lp.STATUS_ENVELOPE: "left envelope"}
@@ -881,7 +882,8 @@ class SimulationResult:
         """
         values = self.config.get("vehicle", {}).get("values")
         return {"status": self.status, "message": self.message, "metrics": self.metrics,
-                "metric_units": {k: metric_unit(k) for k in self.metrics}, "units": self.units, "versions": environment_versions(),
+                "metric_units": {k: metric_unit(k) for k in self.metrics},
+                "units": self.units, "versions": environment_versions(),
                 "vehicle_values_sha256": (vehicle_values_sha256(values)
                                           if values is not None else None),
                 "config": self.config}
