@@ -3,8 +3,9 @@
 Saves two figures:
 
 * ``it2_sets_fou.png`` — upper and lower membership functions and the footprint of uncertainty
-  (FOU) of the two kinds of Gaussian IT2 sets, and a 3-set partition of an input (the controller's
-  velocity range);
+  (FOU) of the two kinds of Gaussian IT2 sets and of a triangular IT2 set (MATLAB's lower scale
+  and lag), and a 3-set partition of an input (the controller's velocity range, drawn with
+  ``fahv.fuzzy.plot_sets``);
 * ``it2_output_surface.png`` — the output y = theta^T phi(x) of equation (17) of a two-input grid
   system, with its type-reduced band [y_l, y_r] along slices.
 
@@ -24,7 +25,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from fahv.fuzzy import GaussianUncertainMean, GaussianUncertainStd, grid_system  # noqa: E402
+from fahv.fuzzy import (GaussianUncertainMean, GaussianUncertainStd, grid_system,  # noqa: E402
+                        plot_sets, triangular_it2)
 
 plt.rcParams.update({"font.size": 9, "axes.titlesize": 10, "axes.labelsize": 9,
                      "legend.fontsize": 8, "figure.dpi": 150, "savefig.bbox": "tight"})
@@ -40,7 +42,7 @@ def plot_fou(ax, s, x, color, label=None):
 
 
 def figure_sets(out: Path) -> Path:
-    fig, axes = plt.subplots(1, 3, figsize=(10.5, 2.9))
+    fig, axes = plt.subplots(1, 4, figsize=(13.5, 2.9))
     x = np.linspace(-3, 3, 601)
 
     ax = axes[0]
@@ -51,23 +53,22 @@ def figure_sets(out: Path) -> Path:
     plot_fou(ax, GaussianUncertainMean(-0.5, 0.5, 0.6), x, "C3")
     ax.set_title("(b) uncertain mean\n$m\\in[-0.5, 0.5]$, $\\sigma=0.6$")
 
-    for ax in axes[:2]:
+    ax = axes[2]
+    plot_fou(ax, triangular_it2(-2.0, 0.0, 2.0, lower_scale=0.8, lower_lag=(0.2, 0.4)), x, "C2")
+    ax.set_title("(c) triangle, lower scale 0.8\nlower lag (0.2, 0.4)")
+
+    for ax in axes[:3]:
         ax.set_xlabel("$x$")
         ax.set_ylabel("membership grade")
         ax.set_ylim(-0.02, 1.05)
         ax.legend(loc="upper right", frameon=False)
         ax.grid(alpha=0.3)
 
-    ax = axes[2]
+    ax = axes[3]
     fls = grid_system([(7600.0, 9100.0)], n_sets=3, sigma_ratio=0.7, names=["V"])
-    v = np.linspace(7200, 9500, 600)
-    for j, s in enumerate(fls.inputs[0].sets):
-        plot_fou(ax, s, v, f"C{j}", label=s.name)
-    ax.set_title("(c) 3-set grid on $V$, $\\sigma_{lo}/\\sigma_{hi}=0.7$")
+    plot_sets(fls, "V", ax=ax, x=np.linspace(7200, 9500, 600))
+    ax.set_title("(d) 3-set grid on $V$, $\\sigma_{lo}/\\sigma_{hi}=0.7$")
     ax.set_xlabel("$V$ (ft/s)")
-    ax.set_ylim(-0.02, 1.3)
-    ax.legend(loc="upper center", ncol=3, frameon=False)
-    ax.grid(alpha=0.3)
     fig.tight_layout()
     path = out / "it2_sets_fou.png"
     fig.savefig(path)
