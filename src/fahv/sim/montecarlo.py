@@ -314,8 +314,9 @@ def check_scheduler(address: str, timeout: float = 3.0) -> str:
     ------
     ConfigError
         For a malformed address or a scheduler that cannot be reached (refused, unknown host,
-        timed out); the message names the address.
+        timed out), the message naming the address; or when Dask is not installed.
     """
+    _dask_client_class()
     if not isinstance(address, str) or not address.strip():
         raise ConfigError(f"scheduler must be an address like tcp://host:8786, got {show(address)}")
     address = address.strip()
@@ -335,13 +336,23 @@ def check_scheduler(address: str, timeout: float = 3.0) -> str:
     return address
 
 
-def _connect(scheduler, timeout: float = 3.0):
-    """A Dask client for an address (checked to be reachable within ``timeout`` s) or as given."""
+#: The error of a Dask scheduler asked for without Dask installed.
+NO_DASK = ("--scheduler needs Dask, an optional extra of fahv: pip install 'fahv[dask]' "
+           "(or leave --scheduler out to run on this machine)")
+
+
+def _dask_client_class():
+    """``dask.distributed.Client``, or a one-line :class:`ConfigError` when Dask is missing."""
     try:
         from dask.distributed import Client
     except ImportError:
-        raise ConfigError("--scheduler needs dask.distributed (pip install 'dask[distributed]')"
-                          ) from None
+        raise ConfigError(NO_DASK) from None
+    return Client
+
+
+def _connect(scheduler, timeout: float = 3.0):
+    """A Dask client for an address (checked to be reachable within ``timeout`` s) or as given."""
+    Client = _dask_client_class()
     if isinstance(scheduler, Client):
         return scheduler, False
     address = check_scheduler(scheduler, timeout)
@@ -543,7 +554,8 @@ def run_monte_carlo(n_runs: int = 100, *, uncertainty: str = "random30", seed: i
         Address of a Dask scheduler (or a client): batches run as Dask tasks there. Default: the
         local machine.
     progress : bool or callable
-        A tqdm progress bar with ETA (``True``), none (``False``) or ``callback(done, total)``.
+        A rich progress bar with ETA on stderr (``True``), none (``False``) or
+        ``callback(done, total)``.
     dry_run : bool
         Only check every input (and that the scheduler answers); compute and write nothing and
         return None.
@@ -623,6 +635,29 @@ def _open_folder(out: Path, study: MonteCarloStudy, h: str, vehicle, controller,
     return done
 
 
+class _ProgressBar:
+    """A rich progress bar of finished runs, with rate and time left, on stderr."""
+
+    def __init__(self, total: int, done: int) -> None:
+        from rich.console import Console
+        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                                   TimeElapsedColumn, TimeRemainingColumn)
+
+        self._progress = Progress(TextColumn("Monte Carlo"), BarColumn(), MofNCompleteColumn(),
+                                  TextColumn("runs"), TimeElapsedColumn(), TimeRemainingColumn(),
+                                  console=Console(stderr=True), transient=False)
+        self._task = self._progress.add_task("runs", total=total, completed=done)
+        self._progress.start()
+
+    def advance(self, n: int) -> None:
+        """Count ``n`` more finished runs."""
+        self._progress.advance(self._task, n)
+
+    def close(self) -> None:
+        """Stop drawing the bar (it stays on the terminal)."""
+        self._progress.stop()
+
+
 def _run_study(study, vehicle, controller, scenario, prof, requirements, h, out, scheduler,
                progress) -> MonteCarloResult:
     n_runs = study.n_runs
@@ -633,9 +668,7 @@ def _run_study(study, vehicle, controller, scenario, prof, requirements, h, out,
     bar = None
     n_done = n_runs - len(missing)
     if progress is True:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=n_runs, initial=n_done, unit="run", desc="Monte Carlo", smoothing=0.1)
+        bar = _ProgressBar(n_runs, n_done)
     cb = progress if callable(progress) else None
 
     def _finish(idx, res):
@@ -646,7 +679,7 @@ def _run_study(study, vehicle, controller, scenario, prof, requirements, h, out,
         done.update(_split(res))
         n_done += len(idx)
         if bar is not None:
-            bar.update(len(idx))
+            bar.advance(len(idx))
         if cb is not None:
             cb(n_done, n_runs)
 
