@@ -35,7 +35,8 @@ def _invoke(argv):
 
 def _one_error(err: str) -> str:
     lines = [ln for ln in err.replace("\r", "\n").splitlines()
-             if ln.strip() and not ln.startswith(("warning: ", "Monte Carlo:"))]
+             if ln.strip() and not ln.startswith(("warning: ", "Monte Carlo:"))
+             and ln.strip() != cli.COMPILE_MESSAGE]
     assert len(lines) == 1 and lines[0].startswith("error: "), err
     assert "Traceback" not in err
     return lines[0]

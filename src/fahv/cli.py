@@ -176,7 +176,8 @@ def _loop_cached(kernel) -> bool:
 
     from fahv.sim import loop as lp
 
-    if kernel in lp._COMPILED:
+    loop = lp._COMPILED.get(kernel)     # set by prepare(), compiled only on the first run
+    if loop is not None and loop.integrate.signatures:
         return True
     tag, cacheable = lp._kernel_tag(kernel)
     if not cacheable:

@@ -3,6 +3,7 @@ message, figure options of reproduce, insets of Fig. 3/4, units in the simulate 
 
 import subprocess
 import sys
+from types import SimpleNamespace
 
 import matplotlib
 import pytest
@@ -50,9 +51,14 @@ def test_loop_cache_detection(monkeypatch):
     from fahv.sim.scenario import paper_scenario
 
     simulate(scenario=paper_scenario(duration=12.0))         # compiled and cached on disk
+    assert cli._loop_cached(fuzzy_backstepping_step)           # compiled in this process
     monkeypatch.setattr(lp, "_COMPILED", {})
     assert cli._loop_cached(fuzzy_backstepping_step)           # found by its index file
     monkeypatch.setattr(lp, "_kernel_tag", lambda k: ("fahv_never_compiled_0000000000", True))
+    assert not cli._loop_cached(fuzzy_backstepping_step)
+    # right after prepare() on a fresh install: bound to a loop that has not compiled yet
+    monkeypatch.setattr(lp, "_COMPILED", {fuzzy_backstepping_step: SimpleNamespace(
+        integrate=SimpleNamespace(signatures=[]))})
     assert not cli._loop_cached(fuzzy_backstepping_step)
 
 

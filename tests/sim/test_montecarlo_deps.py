@@ -39,5 +39,5 @@ def test_progress_is_a_rich_bar(capsys):
     res = mc.run_monte_carlo(2, batch_size=1, seed=1, scenario=paper_scenario(duration=12.0),
                              progress=True)
     err = capsys.readouterr().err
-    assert "Monte Carlo" in err and "2/2" in err
+    assert "Monte Carlo:" in err and "2/2" in err
     assert len(res.to_dataframe()) == 2

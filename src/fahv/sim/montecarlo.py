@@ -643,7 +643,7 @@ class _ProgressBar:
         from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
                                    TimeElapsedColumn, TimeRemainingColumn)
 
-        self._progress = Progress(TextColumn("Monte Carlo"), BarColumn(), MofNCompleteColumn(),
+        self._progress = Progress(TextColumn("Monte Carlo:"), BarColumn(), MofNCompleteColumn(),
                                   TextColumn("runs"), TimeElapsedColumn(), TimeRemainingColumn(),
                                   console=Console(stderr=True), transient=False)
         self._task = self._progress.add_task("runs", total=total, completed=done)
