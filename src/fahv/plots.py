@@ -206,12 +206,14 @@ def figure_states(results: Mapping[str, object], *, title: str | None = None,
             _zoom_inset(a, zoom, t_end)
         for a in ax[-1]:
             a.set_xlabel("time (s)")
-        ax[0, 0].legend(loc="best", ncol=1)
-        ax[0, 1].text(0.02, 0.04, "dotted: observer estimate", transform=ax[0, 1].transAxes,
-                      ha="left", va="bottom", fontsize=6)
-        if title:
-            fig.suptitle(title)
         fig.tight_layout()
+        # above the panels, where it hides neither a curve nor an inset
+        handles, labels = ax[0, 0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 1.0),
+                   ncol=min(len(labels), 4), frameon=False,
+                   title="dotted: observer estimates", title_fontsize=6)
+        if title:
+            fig.suptitle(title, y=1.045)
         _footer(fig, note)
     return fig
 
