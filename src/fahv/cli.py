@@ -442,6 +442,7 @@ def realism(
         except ValueError as exc:
             raise _option("--preset", exc) from None
         sc = _scenario_with(paper_scenario(), duration=duration)
+        _announce_compile(preset)
         res = realism_study(out, presets=preset, scenario=sc,
                             progress=lambda line: _out.print(line, markup=False,
                                                              highlight=False, soft_wrap=True))
