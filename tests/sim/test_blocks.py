@@ -157,3 +157,19 @@ def test_scenario_names_its_profile_and_overrides(tmp_path):
     from fahv.sim.scenario import load_scenario
 
     assert load_scenario(p).profile_overrides == {"sensors": {"h": {"sigma": 0.25}}}
+
+
+def test_realistic_runs_on_dask_workers_match_the_local_runs():
+    """Noise keyed by (seed, run, channel, sample): worker threads elsewhere draw the same noise."""
+    distributed = pytest.importorskip("dask.distributed")
+    kw = dict(uncertainty="random30", seed=6, scenario=paper_scenario(duration=3.0,
+                                                                       settle_time=1.0),
+              profile="realistic", progress=False, batch_size=2)
+    local = run_monte_carlo(4, **kw)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            remote = run_monte_carlo(4, scheduler=client, **kw)
+    for a, b in zip(local.runs, remote.runs):
+        for k in ("max_abs_e_h", "max_abs_e_V", "simulated_time", "rms_q_hp_final_deg"):
+            assert a[k] == b[k] or (np.isnan(a[k]) and np.isnan(b[k])), k
