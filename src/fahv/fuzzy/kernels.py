@@ -40,8 +40,8 @@ Conventions shared by every method:
   firing over the rules (grids: per input, the largest upper grade is scaled to 1; explicit rule
   lists: per-rule sums of log grades). Type reduction is invariant to a common factor, and this
   keeps inputs far outside the sets from underflowing every firing to 0.
-* The exact methods also scale ``theta`` by a power of two (exact) so that its largest magnitude
-  is in [0.5, 1): consequents of any magnitude (1e-200 or 1e200) reduce alike.
+* The exact methods also scale ``theta`` by a power of two (exact) when its largest magnitude is
+  outside [2^-21, 2^20]: consequents of any magnitude (1e-200 or 1e200) reduce alike.
 * If the lower firing is 0 for every rule, it is replaced by the upper firing (the system is then
   the type-1 weighted average with the upper firing); nothing divides by 0. If the upper firing
   is 0 everywhere too, every rule is treated as fully fired. Wu–Mendel also applies the first
@@ -97,7 +97,7 @@ SWITCH_NONE = -1
 # Insertion sort is stable and allocation-free; beyond this size a stable mergesort wins.
 _INSERTION_SORT_MAX = 48
 
-# With the largest upper firing scaled to 1 and |theta| <= 1, a total lower firing of at least
+# With the largest upper firing scaled to 1 and 2^-21 <= max|theta| <= 2^20, a total lower firing of at least
 # 2^-500 keeps every candidate's denominator >= 2^-500: products and cross-multiplications then
 # stay clear of the subnormal range by far more than the 1e-12 the results are exact to.
 _FAST_MIN = 2.0 ** -500
@@ -237,9 +237,9 @@ def membership_grades(x, kinds, mf, g_lo, g_hi):
 
 @_inline
 def _scaled_grades(xv, xo, kinds, mf, w):
-    """Grades with the largest upper grade of each input scaled to 1, into ``w[0:2 p nmax]``.
+    """Grades with the largest upper grade of each input scaled to 1, into rows GL and GU of ``w``.
 
-    Lower grade of set j of input i at ``i*nmax + j``, upper at ``p*nmax + i*nmax + j``; the input
+    Lower grade of set j of input i at ``w[_R_GL, i*nmax + j]``, upper in row ``_R_GU``; the input
     is ``xv[xo:xo + p]``. Returns the total log scale removed (-inf when some input has no set
     with a positive upper grade; its grades are then all 0).
     """
@@ -413,9 +413,9 @@ def _grid_products(kinds, rules, w, fl, fh, iw, io):
 
 @_inline
 def _firing_scaled_into(xv, xo, kinds, mf, rules, w, fl, fh, iw, io):
-    """Firing interval divided by the largest upper firing, in rule order, at ``w[fl:]``, ``w[fh:]``.
+    """Firing interval divided by the largest upper firing, in rule order, in rows fl, fh.
 
-    Uses ``w[0:2 p nmax]`` for the grades. Returns the log scale removed: true firing =
+    Uses rows GL and GU of ``w`` for the grades. Returns the log scale removed: true firing =
     scaled * exp(log_scale).
     """
     log_scale = _scaled_grades(xv, xo, kinds, mf, w)
@@ -493,10 +493,10 @@ def firing_interval_scaled(x, kinds, mf, rules, f_lo, f_hi):
 
 @_inline
 def _sort_theta(theta, w, ts, iw, order, ws, io):
-    """Stable ascending sort into ``w[ts:ts+M]`` (values) and ``iw[order:order+M]`` (permutation).
+    """Stable ascending sort into row ``ts`` of ``w`` (values) and row ``order`` of ``iw`` (permutation).
 
     Insertion sort on the values themselves (no indirect loads) for small M, the controller's case;
-    a bottom-up merge sort otherwise, with scratch ``w[ws:ws+M]`` and ``iw[io:io+M]``.
+    a bottom-up merge sort otherwise, with scratch rows ``ws`` of ``w`` and ``io`` of ``iw``.
     """
     M = theta.shape[0]
     if M <= _INSERTION_SORT_MAX:
@@ -569,8 +569,9 @@ def _order_for(theta, method, w, ts, iw, order, ws, io):
     """Sorted ``theta`` for the exact methods; the identity for the approximations.
 
     The exact methods get ``theta`` scaled by 2^-e (exact) so that its largest magnitude is in
-    [0.5, 1); e is returned (0 for the approximations) and the outputs are scaled back by 2^e.
-    ``w[ws:ws+M]`` and ``iw[io:io+M]`` are scratch for the merge sort of large M.
+    [0.5, 1) when it is outside [2^-21, 2^20]; e is returned (0 for the approximations and when
+    no scaling is needed) and the outputs are scaled back by 2^e.
+    Rows ``ws`` of ``w`` and ``io`` of ``iw`` are scratch for the merge sort of large M.
     """
     M = theta.shape[0]
     if not _needs_sort(method):
@@ -583,6 +584,9 @@ def _order_for(theta, method, w, ts, iw, order, ws, io):
     if not (big > 0.0 and big < np.inf):
         return 0
     e = math.frexp(big)[1]
+    if -20 <= e <= 20:
+        # Close enough to 1 for every bound above (2^-500 denominators): leave theta as it is.
+        return 0
     if e != 0:
         if abs(e) <= 1000:
             s = math.ldexp(1.0, -e)
@@ -637,7 +641,7 @@ def _sum_lower(M, w, ls):
 
 
 # --------------------------------------------------------------------------------------------
-# Switch points on sorted data: w[ts:] ascending, w[ls:] <= w[us:] in the same order
+# Switch points on sorted data: row ts ascending, rows ls <= us in the same order
 # --------------------------------------------------------------------------------------------
 
 @_inline
@@ -649,7 +653,7 @@ def _switch_exact(M, w, ts, ls, us, sfx, fl, fh, iw, order, gather):
     Candidates are compared as fractions by cross-multiplication (denominators are > 0) when the
     total lower firing is at least 2^-500, and by division otherwise (the caller then checks the
     switch point with rescaled sums); the first best one is kept. With ``gather`` the firing is
-    first gathered from rule order (``w[fl:]``, ``w[fh:]``) into sorted order.
+    first gathered from rule order (rows fl, fh) into sorted order.
     Returns (k_l, k_r, n_l, d_l, n_r, d_r).
     """
     sa = sfx
@@ -778,7 +782,7 @@ def _clamp_hull(M, w, ts, y):
 def _side_sums(M, w, ts, below, above, k, tau, rescale):
     """P = sum_{i<k} f_i (tau - theta_i) and N = sum_{i>=k} f_i (theta_i - tau).
 
-    ``f`` is ``w[below:]`` below the switch point and ``w[above:]`` from it on. The caller picks
+    ``f`` is row ``below`` of ``w`` below the switch point and row ``above`` from it on. The caller picks
     ``tau`` between the two sides, so every term is >= 0 and both sums are exact to a few ulps;
     sign(P - N) = sign(tau - y(k)) then holds whenever it is not a near-tie. With ``rescale``
     (tiny firing) both sums are returned in units of the largest term: every term is formed from
@@ -1242,7 +1246,7 @@ def _finish_wu_mendel(M, w, ts, ls, us, iw, order, phi, po):
     return y, y_l, y_r
 
 
-@_helper
+@_inline
 def _reduce_prepared(M, w, ts, ls, us, sfx, iw, order, method, degenerate, phi, po):
     """Type reduction of gathered data; returns (y, y_l, y_r, k_l, k_r)."""
     if method == METHOD_NIE_TAN:
@@ -1453,7 +1457,7 @@ def it2_output(x, kinds, mf, rules, theta, method, phi_out, work=None):
     phi_out : float64 (M,)
         Output buffer for phi = (xi_l + xi_r)/2.
     work : float64 (n,), optional
-        Caller-owned scratch, ``n >= it2_work_size(kinds, rules)`` = ``2 p nmax + 11 M + 2 p + 4``;
+        Caller-owned scratch, ``n >= it2_work_size(kinds, rules)`` = ``15 max(M + 1, p nmax)``;
         contents are overwritten. Without it every call allocates its scratch.
 
     Returns
