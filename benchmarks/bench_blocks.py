@@ -49,7 +49,9 @@ print(json.dumps(walls))
 def _time(src: Path, kwargs: dict, repeat: int) -> list[float]:
     env = dict(os.environ, PYTHONPATH=str(src))
     out = subprocess.run([sys.executable, "-c", _TIMER, json.dumps(kwargs), str(repeat)],
-                         env=env, capture_output=True, text=True, check=True, cwd=tempfile.gettempdir())
+                         env=env, capture_output=True, text=True, cwd=tempfile.gettempdir())
+    if out.returncode != 0:
+        raise SystemExit(f"timing {kwargs} failed: {out.stderr.strip().splitlines()[-1]}")
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -58,7 +60,8 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--baseline-rev", default="ead8bb3")
-    ap.add_argument("--realistic-controller", default="robust")
+    ap.add_argument("--realistic-controller", default="robust",
+                    help="controller for the realistic/ideal ratio ('none' to skip)")
     args = ap.parse_args()
     print_machine()
     with tempfile.TemporaryDirectory(prefix="fahv-baseline-") as tmp:
@@ -68,10 +71,12 @@ def main() -> None:
         try:
             rc = args.realistic_controller
             runs = {"pre-block loop, default": (wt / "src", {}),
-                    "blocks, default, ideal": (ROOT / "src", {"profile": "ideal"}),
-                    f"blocks, {rc}, ideal": (ROOT / "src", {"profile": "ideal", "controller": rc}),
-                    f"blocks, {rc}, realistic": (ROOT / "src", {"profile": "realistic",
-                                                                "controller": rc})}
+                    "blocks, default, ideal": (ROOT / "src", {"profile": "ideal"})}
+            if rc != "none":
+                runs[f"blocks, {rc}, ideal"] = (ROOT / "src", {"profile": "ideal",
+                                                               "controller": rc})
+                runs[f"blocks, {rc}, realistic"] = (ROOT / "src", {"profile": "realistic",
+                                                                   "controller": rc})
             best = {k: [] for k in runs}
             for _ in range(args.rounds):   # interleaved rounds
                 for k, (src, kw) in runs.items():
@@ -88,8 +93,9 @@ def main() -> None:
     rc = args.realistic_controller
     print(f"default, ideal / pre-block loop = "
           f"{b['blocks, default, ideal'] / b['pre-block loop, default']:.3f}  (target <= 1.0)")
-    print(f"{rc}, realistic / ideal = "
-          f"{b[f'blocks, {rc}, realistic'] / b[f'blocks, {rc}, ideal']:.3f}  (target <= 1.5)")
+    if rc != "none":
+        print(f"{rc}, realistic / ideal = "
+              f"{b[f'blocks, {rc}, realistic'] / b[f'blocks, {rc}, ideal']:.3f}  (target <= 1.5)")
 
 
 if __name__ == "__main__":
