@@ -1036,7 +1036,7 @@ def _phi_segments(M, w, ts, ls, us, iw, order, kl, kr, dl, dr, phi, po):
     return y
 
 
-@_helper
+@_inline
 def _finish_switch(M, w, ts, ls, us, iw, order, kl, kr, phi, po):
     """phi and y at given switch points (17); returns (y, y_l, y_r)."""
     nl = 0.0
@@ -1256,8 +1256,9 @@ def _reduce_prepared(M, w, ts, ls, us, sfx, iw, order, method, degenerate, phi, 
         _wu_mendel_floor(M, w, ls, us)
         y, yl, yr = _finish_wu_mendel(M, w, ts, ls, us, iw, order, phi, po)
         return y, yl, yr, SWITCH_NONE, SWITCH_NONE
-    # Tiny (positive) lower firing: every weighted average gets its own scale.
-    slow = not _sum_lower(M, w, ls) >= _FAST_MIN
+    # Tiny (positive) lower firing: every weighted average gets its own scale. (After the
+    # fallbacks the lower firing equals the upper one, whose largest value is about 1.)
+    slow = False if degenerate else not _sum_lower(M, w, ls) >= _FAST_MIN
     if degenerate or w[ts, 0] == w[ts, M - 1]:
         # Every switch point gives the same value; pick the canonical one.
         kl = 0
