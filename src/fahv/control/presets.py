@@ -34,4 +34,6 @@ def block_preset_names() -> tuple[str, ...]:
 
 
 def _load_builtin() -> None:
-    """Import the modules that register the shipped block presets (none yet besides settings)."""
+    """Import the modules that register the shipped block presets: ``robust``
+    (:mod:`fahv.control.robust`, ours)."""
+    import fahv.control.robust  # noqa: F401  (registers "robust")

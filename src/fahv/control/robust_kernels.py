@@ -1,0 +1,293 @@
+"""Small compiled kernels of the ``robust`` controller (ours, not the paper's; docs/robust.md).
+
+Each kernel is one equation group: the notch on the pitch rate, the altitude observer and its
+gain placement, the limited command filter with its Farrell-Polycarpou compensation, the
+reference governor, and the adaptive law with normalized regressor, dead-zone and projection.
+Equation labels (R1)-(R9) are the ones of docs/robust.md; the paper's equations they replace or
+extend are named in each docstring.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from fahv.control.model import quasi_static_eta
+from fahv.vehicle.forces import thrust_coefficients
+from fahv.vehicle.parameters import I_CL_A, I_CL_ETA, I_G, I_K_EC, I_M
+
+__all__ = ["notch_output", "notch_derivatives", "lift_slope", "thrust_lift", "packed_index",
+           "unpack_covariance", "riccati_derivative", "altitude_observer", "limited_command_filter",
+           "compensation_derivative", "governor_axis", "dead_zone", "projected_law",
+           "altitude_gain_factor", "pitch_rate_predictor", "velocity_observer"]
+
+
+@njit(cache=True, error_model="numpy")
+def lift_slope(qS, V, alpha_hat, delta_e, quasi_static, p):
+    """Total angle-of-attack effectiveness of the modelled lift, equation (R9).
+
+    G = qbar S (CL_a + CL_eta . d eta_qs/d alpha)/(m V): the paper's g_gamma plus the lift of the
+    quasi-static bending, which grows with alpha (about half of CL_a on the shipped data). The
+    laws divide by this G, so the part of f_gamma that moves with alpha_hat is not fed back as a
+    hidden extra gain. The derivative of eta_qs is a central difference (exact: eta_qs is at most
+    quadratic in alpha).
+    """
+    G = qS * p[I_CL_A] / (p[I_M] * V)
+    if not quasi_static:
+        return G
+    da = 1e-3
+    dc = p[I_K_EC] * delta_e
+    a0, a1, a2 = quasi_static_eta(qS, alpha_hat + da, delta_e, dc, p)
+    b0, b1, b2 = quasi_static_eta(qS, alpha_hat - da, delta_e, dc, p)
+    dcl = (p[I_CL_ETA] * (a0 - b0) + p[I_CL_ETA + 1] * (a1 - b1)
+           + p[I_CL_ETA + 2] * (a2 - b2)) / (2.0 * da)
+    return G + qS * dcl / (p[I_M] * V)
+
+
+@njit(cache=True, error_model="numpy")
+def thrust_lift(qS, V, alpha_hat, gamma_hat, phi, p):
+    """Terms of (3) that the control-oriented model (14) drops, equation (R9).
+
+    T sin(alpha)/(m V) (Assumption 2 of the paper: about 7 % of the lift at full thrust) and the
+    gravity term g (1 - cos gamma)/V, with the nominal thrust (7) at alpha_hat and phi (rigid
+    part), and the slope T cos(alpha)/(m V) of the first.
+
+    Returns
+    -------
+    (term, slope)
+        rad/s and 1/s.
+    """
+    ct_phi, ct = thrust_coefficients(alpha_hat, p)
+    t_m = qS * (ct_phi * phi + ct) / p[I_M]
+    term = t_m * math.sin(alpha_hat) / V + p[I_G] * (1.0 - math.cos(gamma_hat)) / V
+    return term, t_m * math.cos(alpha_hat) / V
+
+
+@njit(cache=True, error_model="numpy")
+def notch_output(xdot, u, omega, zeta_num, zeta_den):
+    """Notch output y = u + 2 (zeta_num - zeta_den) omega x', equation (R1).
+
+    With x'' + 2 zeta_den omega x' + omega^2 x = u this is
+    N(s) = (s^2 + 2 zeta_num omega s + omega^2)/(s^2 + 2 zeta_den omega s + omega^2) applied to u:
+    unit gain at DC, gain zeta_num/zeta_den at omega.
+    """
+    return u + 2.0 * (zeta_num - zeta_den) * omega * xdot
+
+
+@njit(cache=True, error_model="numpy")
+def notch_derivatives(x, xdot, u, omega, zeta_den):
+    """(x', x'') of the notch state, x'' = u - 2 zeta_den omega x' - omega^2 x, equation (R1)."""
+    return xdot, u - 2.0 * zeta_den * omega * xdot - omega * omega * x
+
+
+@njit(cache=True, error_model="numpy")
+def limited_command_filter(x, xdot, u, omega, zeta, lo, hi, rate_max):
+    """Second-order command filter with magnitude and rate limits, equation (R4).
+
+    x'' = 2 zeta omega (S_R(omega/(2 zeta) (S_M(u) - x)) - x'), S_M the clip to [lo, hi] and S_R
+    the clip to [-rate_max, rate_max] (the filter of Farrell, Polycarpou, Sharma and Dong,
+    command-filtered backstepping). Without active limits it is the paper's linear command
+    filter omega^2 (u - x) - 2 zeta omega x'.
+    """
+    um = min(max(u, lo), hi)
+    v = omega / (2.0 * zeta) * (um - x)
+    v = min(max(v, -rate_max), rate_max)
+    return xdot, 2.0 * zeta * omega * (v - xdot)
+
+
+#: Order of the observer's states in the covariance: y = h/V, gamma, theta = alpha + gamma,
+#: the lift residual d, the lift-slope error g and the gyro bias b (rad, rad/s or 1/s).
+KF_Y, KF_GAMMA, KF_THETA, KF_D, KF_G, KF_B = 0, 1, 2, 3, 4, 5
+N_KF = 6
+#: Packed upper triangle of the symmetric 6 x 6 covariance (row-major), 21 numbers.
+N_KF_PACKED = 21
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def packed_index(i, j):
+    """Index of P[i, j] in the packed upper triangle of the observer covariance."""
+    if i > j:
+        i, j = j, i
+    return i * N_KF - (i * (i - 1)) // 2 + (j - i)
+
+
+@njit(cache=True, error_model="numpy")
+def unpack_covariance(packed, P):
+    """The symmetric 6 x 6 covariance ``P`` from its packed upper triangle."""
+    for i in range(N_KF):
+        for j in range(N_KF):
+            P[i, j] = packed[packed_index(i, j)]
+
+
+@njit(cache=True, error_model="numpy")
+def riccati_derivative(P, g_total, scale, alpha_rel, q, r_y, AP, dpacked):
+    """Covariance derivative of the altitude observer (Kalman-Bucy filter), equation (R3).
+
+    P' = A P + P A^T + Q - P C^T C P / r_y for the linearised model::
+
+        y' = gamma                                   (y = h/V, the measurement, noise r_y rad^2 s)
+        gamma' = G (theta - gamma) + s (d + g (alpha - alpha_0)) + ...
+        theta' = q_gyro - b,  d' = w_d,  g' = w_g,  b' = w_b
+
+    with G = ``g_total`` (nominal lift slope plus the estimated error s g), s = ``scale``
+    (qbar S/(m V) over its value at engagement: d and g are coefficient errors), ``alpha_rel`` =
+    alpha_hat - alpha_0 the regressor of the lift-slope error, and ``q`` the diagonal of Q
+    (intensities of the gyro noise on theta and of the random walks of d, g, b). ``AP`` is
+    caller-owned 6 x 6 scratch; the packed upper triangle of P' is written into ``dpacked``.
+    """
+    G = g_total
+    for j in range(N_KF):
+        AP[KF_Y, j] = P[KF_GAMMA, j]
+        AP[KF_GAMMA, j] = (G * (P[KF_THETA, j] - P[KF_GAMMA, j])
+                           + scale * (P[KF_D, j] + alpha_rel * P[KF_G, j]))
+        AP[KF_THETA, j] = -P[KF_B, j]
+        AP[KF_D, j] = 0.0
+        AP[KF_G, j] = 0.0
+        AP[KF_B, j] = 0.0
+    for i in range(N_KF):
+        for j in range(i, N_KF):
+            v = AP[i, j] + AP[j, i] - P[i, KF_Y] * P[j, KF_Y] / r_y
+            if i == j:
+                v += q[i]
+            dpacked[packed_index(i, j)] = v
+
+
+@njit(cache=True, error_model="numpy")
+def altitude_observer(h_m, h_hat, gamma_hat, alpha_hat, b_hat, V, q_f, gamma_rate, P, r_y):
+    """Observer driven by the altitude innovation, equation (R2); replaces (27)-(28).
+
+    With the innovation e = (h - h_hat)/V (rad), the gains L = P[:, y]/r_y of
+    :func:`riccati_derivative` and the modelled flight-path rate
+    ``gamma_rate`` = F_hat_gamma + G alpha_hat (lift residual and lift-slope error included)::
+
+        h_hat'     = V sin(gamma_hat) + V L_y e
+        gamma_hat' = gamma_rate + L_gamma e                                        (27) + injection
+        alpha_hat' = (q_f - b_hat) - gamma_rate + (L_theta - L_gamma) e             (28) + injection
+        b_hat'     = L_b e
+
+    F_hat_alpha = -F_hat_gamma (alphadot = q - gammadot), so the pitch attitude
+    alpha_hat + gamma_hat integrates the bias-corrected gyro, corrected by L_theta e only. The lift
+    residual is learned with the gain L_d (:func:`projected_law`), the lift-slope error with L_g.
+
+    Returns
+    -------
+    (h_hat', gamma_hat', alpha_hat', b_hat', e, L_d, L_g)
+    """
+    e = (h_m - h_hat) / V
+    Ly = P[KF_Y, KF_Y] / r_y
+    Lg = P[KF_GAMMA, KF_Y] / r_y
+    Lt = P[KF_THETA, KF_Y] / r_y
+    dh = V * math.sin(gamma_hat) + V * Ly * e
+    dg = gamma_rate + Lg * e
+    da = (q_f - b_hat) - gamma_rate + (Lt - Lg) * e
+    db = P[KF_B, KF_Y] / r_y * e
+    return dh, dg, da, db, e, P[KF_D, KF_Y] / r_y, P[KF_G, KF_Y] / r_y
+
+
+@njit(cache=True, error_model="numpy")
+def pitch_rate_predictor(q_hat, de_m, e, F_hat_q, g_q, de_cmd, l_q, w_de):
+    """Pitch-rate predictor of the moment residual's adaptation, equation (R12).
+
+    q_hat' = F_hat_q + g_q de_m + l_q e (the model (16) with the injection of the prediction error
+    e = q - q_hat) and de_m' = w_de (de_cmd - de_m), a first-order model of the elevator servo and
+    the computation delay. The moment residual is learned from e: it measures the model's error,
+    not the pitch loop's lag behind a fast command, so a manoeuvre does not wind the weights up.
+
+    Returns
+    -------
+    (q_hat', de_m')
+    """
+    return F_hat_q + g_q * de_m + l_q * e, w_de * (de_cmd - de_m)
+
+
+@njit(cache=True, error_model="numpy")
+def velocity_observer(V_m, V_hat, F_hat_V, g_V, phi, l_V):
+    """Velocity estimate V_hat' = F_hat_V + g_V phi + l_V (V - V_hat), equation (R13).
+
+    The model (12) with output injection: the velocity law (42) acts on V_hat, so the sensor's
+    noise reaches the fuel command attenuated (by about sqrt(l_V T_s/2) per sample) instead of
+    multiplied by k_V/g_V, and without the lag a low-pass filter would add.
+    """
+    return F_hat_V + g_V * phi + l_V * (V_m - V_hat)
+
+
+@njit(cache=True, error_model="numpy")
+def altitude_gain_factor(e_h, e_0, factor_max):
+    """Error-dependent factor of the altitude gain, equation (R10).
+
+    1 + (e_h/e_0)^2, at most ``factor_max``: altitude errors of the size of the measurement noise
+    see the base gain k_h, large transients a stiffer correction.
+    """
+    r = e_h / e_0
+    return min(1.0 + r * r, factor_max)
+
+
+@njit(cache=True, error_model="numpy")
+def compensation_derivative(k, xi, g, x_c, x_c0, xi_next):
+    """Compensating signal of command-filtered backstepping, equation (R5).
+
+    xi' = -k xi + g (x_c - x_c0) + g xi_next: x_c the filtered (limited) command, x_c0 the
+    unfiltered virtual control, g the input gain of the step and xi_next the next step's signal
+    (0 at the last step, where x_c is the limited actuator command and x_c0 the computed one).
+    The compensated error e - xi drives the laws and the adaptation, so limits and filter lag do
+    not wind them up.
+    """
+    return -k * xi + g * (x_c - x_c0) + g * xi_next
+
+
+@njit(cache=True, error_model="numpy")
+def governor_axis(x, v, x_r, v_r, a_r, omega, zeta, a_lo, a_hi, v_lo, v_hi, tau):
+    """One axis of the reference governor, equation (R6).
+
+    a = a_r + omega^2 (x_r - x) + 2 zeta omega (v_r - v), then bounded so that the rate v
+    approaches its bounds [v_lo, v_hi] with time constant ``tau`` at most, then clipped to
+    [a_lo, a_hi]. When no bound is active and (x, v) start on the reference, x follows x_r
+    exactly.
+
+    Returns
+    -------
+    (x', v', a, active)
+        ``active`` is 1.0 while a bound changes the acceleration.
+    """
+    a0 = a_r + omega * omega * (x_r - x) + 2.0 * zeta * omega * (v_r - v)
+    a = min(a0, (v_hi - v) / tau)
+    a = max(a, (v_lo - v) / tau)
+    a = min(max(a, a_lo), a_hi)
+    return v, a, a, 1.0 if a != a0 else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def dead_zone(e, width):
+    """e - width sign(e) outside [-width, width], 0 inside, equation (R7) (continuous)."""
+    if e > width:
+        return e - width
+    if e < -width:
+        return e + width
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def projected_law(theta, phi, e, beta, sigma, bound, extra, dtheta):
+    """Adaptive law with normalized regressor and projection onto a box, equation (R8).
+
+    theta_i' = beta e phi_i/n - sigma theta_i with n = phi^T phi + ``extra`` (the squared norm of
+    further regressors adapted with the same error), set to 0 where theta_i is on the bound
+    |theta_i| = ``bound`` and the rate points outward; replaces (37), (41), (43). With
+    ``extra`` = 0, theta'^T phi = beta e - sigma theta^T phi. Written into ``dtheta``.
+
+    Returns
+    -------
+    float
+        The normalization n.
+    """
+    n = extra
+    for i in range(phi.shape[0]):
+        n += phi[i] * phi[i]
+    scale = beta * e / n if n > 0.0 else 0.0
+    for i in range(theta.shape[0]):
+        r = scale * phi[i] - sigma * theta[i]
+        if (theta[i] >= bound and r > 0.0) or (theta[i] <= -bound and r < 0.0):
+            r = 0.0
+        dtheta[i] = r
+    return n
