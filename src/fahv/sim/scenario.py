@@ -347,7 +347,29 @@ def paper_scenario(**changes: Any) -> Scenario:
 
 
 def load_scenario(spec: str | Path) -> Scenario:
-    """``"paper"`` or a scenario TOML file."""
-    if str(spec) == "paper":
+    """A shipped scenario by name (a file of ``data/scenarios``: ``"paper"`` and the manoeuvre
+    library ``"descent"``, ``"climb"``, ``"climb-decelerating"``, ``"descent-accelerating"``,
+    ``"paper-prefilters-0.06"``, ``"paper-prefilters-0.1"``) or a scenario TOML file.
+
+    Parameters
+    ----------
+    spec : str or path
+        A shipped name, or the path of a TOML file (a name wins over a file of the same name in
+        the working folder only when no such file exists).
+
+    Raises
+    ------
+    ConfigError
+        Neither a shipped name nor a readable, valid scenario file (the message lists the names).
+    """
+    name = str(spec)
+    if name == "paper":
         return paper_scenario()
+    folder = resources.files("fahv") / "data" / "scenarios"
+    shipped = sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+    if name in shipped and not Path(name).is_file():
+        with resources.as_file(folder / f"{name}.toml") as p:
+            return Scenario.from_toml(p)
+    if not Path(name).is_file() and not name.endswith(".toml"):
+        raise ConfigError(f"scenario {name!r} is neither a shipped scenario {shipped} nor a file")
     return Scenario.from_toml(spec)
