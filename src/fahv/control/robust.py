@@ -50,15 +50,15 @@ KF_NAMES = ("y", "gamma", "theta", "d", "g", "b")
 #: Controller states: estimates (observers R2, R12, R13; adaptive lift slope, thrust
 #: effectiveness), notch, governor, command filters, compensating signals, then the covariance.
 STATE_NAMES = ("h_hat", "gamma_hat", "alpha_hat", "b_hat", "g_hat", "c_hat", "q_hat", "delta_e_m",
-               "V_hat", "notch_x", "notch_xdot", "h_g", "hdot_g", "V_g", "Vdot_g", "gamma_fb_c",
+               "V_hat", "phi_m", "notch_x", "notch_xdot", "h_g", "hdot_g", "V_g", "Vdot_g", "gamma_fb_c",
                "gammadot_fb_c", "alpha_c", "alphadot_c", "q_c", "qdot_c", "xi_h", "xi_gamma",
                "xi_alpha", "xi_q", "xi_V",
                *(f"P_{a}_{b}" for i, a in enumerate(KF_NAMES) for b in KF_NAMES[i:]))
-(C_H_HAT, C_GAMMA_HAT, C_ALPHA_HAT, C_B_HAT, C_G_HAT, C_C_HAT, C_Q_HAT, C_DE_M, C_V_HAT, C_NX,
- C_NXDOT, C_HG, C_HDOT_G, C_VG, C_VDOT_G, C_GAMMA_C, C_GAMMADOT_C, C_ALPHA_C, C_ALPHADOT_C,
- C_Q_C, C_QDOT_C, C_XI_H, C_XI_GAMMA, C_XI_ALPHA, C_XI_Q, C_XI_V) = range(26)
+(C_H_HAT, C_GAMMA_HAT, C_ALPHA_HAT, C_B_HAT, C_G_HAT, C_C_HAT, C_Q_HAT, C_DE_M, C_V_HAT, C_PHI_M,
+ C_NX, C_NXDOT, C_HG, C_HDOT_G, C_VG, C_VDOT_G, C_GAMMA_C, C_GAMMADOT_C, C_ALPHA_C, C_ALPHADOT_C,
+ C_Q_C, C_QDOT_C, C_XI_H, C_XI_GAMMA, C_XI_ALPHA, C_XI_Q, C_XI_V) = range(27)
 #: The observer covariance (packed upper triangle, :mod:`fahv.control.robust_kernels`).
-C_P = 26
+C_P = 27
 C_THETA = C_P + N_KF_PACKED
 #: Covariance entries of the lift residual and the lift-slope error (robust-term bounds).
 I_P_DD = C_P + packed_index(KF_D, KF_D)
@@ -77,7 +77,7 @@ PARAMETER_NAMES = (
     "quasi_static", "passes", "method",
     "k_h", "k_gamma", "k_alpha", "k_q", "k_V", "kappa", "eb_V", "eb_gamma", "eb_alpha", "eb_q",
     "n_sigma", "kappa_gamma", "kappa_alpha", "e_h0", "k_h_max", "V_bar",
-    "l_q", "w_de", "l_V", "r_h",
+    "l_q", "w_de", "l_V", "tau_phi", "r_h",
     "kf_q_y", "kf_q_gamma", "kf_q_theta", "kf_q_d", "kf_q_g", "kf_q_b",   # Q diagonal, KF order
     "b_max", "g_max", "alpha_0", "c_0",
     "beta_V", "beta_q", "sigma_V", "sigma_gamma", "sigma_q", "dz_V", "dz_q",
@@ -92,7 +92,7 @@ PARAMETER_NAMES = (
 (P_QUASI_STATIC, P_PASSES, P_METHOD,
  P_K_H, P_K_GAMMA, P_K_ALPHA, P_K_Q, P_K_V, P_KAPPA, P_EB_V, P_EB_GAMMA, P_EB_ALPHA, P_EB_Q,
  P_N_SIGMA, P_KAPPA_GAMMA, P_KAPPA_ALPHA, P_E_H0, P_K_H_MAX, P_V_BAR,
- P_L_Q, P_W_DE, P_L_V, P_R_H,
+ P_L_Q, P_W_DE, P_L_V, P_TAU_PHI, P_R_H,
  P_KF_Q, P_KF_Q_GAMMA, P_KF_Q_THETA, P_KF_Q_D, P_KF_Q_G, P_KF_Q_B,
  P_B_MAX, P_G_MAX, P_ALPHA_0, P_C_0,
  P_BETA_V, P_BETA_Q, P_SIGMA_V, P_SIGMA_GAMMA, P_SIGMA_Q, P_DZ_V, P_DZ_Q,
@@ -102,8 +102,8 @@ PARAMETER_NAMES = (
  P_Q_RATE_MAX,
  P_NOTCH_ON, P_NOTCH_OMEGA, P_NOTCH_ZETA_NUM, P_NOTCH_ZETA_DEN,
  P_GOV_ON, P_GOV_OMEGA, P_GOV_ZETA, P_HDOT_MAX, P_HDDOT_MAX, P_GOV_TAU, P_PHI_MARGIN,
- P_PHI_MIN, P_PHI_MAX, P_DE_MIN, P_DE_MAX) = range(72)
-N_PARAMETERS = 72
+ P_PHI_MIN, P_PHI_MAX, P_DE_MIN, P_DE_MAX) = range(73)
+N_PARAMETERS = 73
 assert len(PARAMETER_NAMES) == N_PARAMETERS and len(STATE_NAMES) == C_THETA
 
 METHODS = {"exact": METHOD_EXACT, "km": METHOD_KM, "ekm": METHOD_EKM, "eiasc": METHOD_EIASC,
@@ -358,14 +358,15 @@ def _pitch_predictor(xc, q_f, F_hat_q, g_q, de_s, pc, dxc):
 
 
 @njit(cache=True, error_model="numpy")
-def _adaptation(xc, work, pc, zb_V, e_pred_q, y_obs, L4, phi_s, g_V, M2, M3, dxc):
-    """Adaptive laws (R7)-(R8): theta_V and the thrust-effectiveness error c_hat on the
-    compensated velocity error (one normalized regressor [phi_V, phi_s]), theta_gamma (the lift
+def _adaptation(xc, work, pc, e_pred_V, e_pred_q, y_obs, L4, phi_s, g_V, M2, M3, dxc):
+    """Adaptive laws (R7)-(R8): theta_V and the thrust-effectiveness error c_hat on the velocity
+    prediction error (R13) (one normalized regressor [phi_V, phi_s]), theta_gamma (the lift
     residual) on the altitude innovation with the observer's gain L4, theta_q (the moment
-    residual) on the pitch-rate prediction error (R12)."""
+    residual) on the pitch-rate prediction error (R12). Prediction errors measure the model's
+    error, not a loop's lag behind a fast command."""
     o = C_THETA
     w = W_PHI
-    eV = dead_zone(zb_V, pc[P_DZ_V])
+    eV = dead_zone(e_pred_V, pc[P_DZ_V])
     extra = phi_s * phi_s if pc[P_C_MAX] > 0.0 else 0.0
     n = projected_law(xc[o:o + M2], work[w:w + M2], eV, pc[P_BETA_V], pc[P_SIGMA_V],
                       pc[P_BOUND_V], extra, dxc[o:o + M2])
@@ -440,11 +441,12 @@ def robust_step(t, xc, y, r, pc, data, work, u, dxc, diag):
     _command_filters(xc, pc, o[O_GAMMA_D], o[O_GAMMA_REF], o[O_ALPHA_D], o[O_Q_D], dxc)
     _compensation(xc, pc, V, G, g_q, g_V, o, dxc)
     phi_s = clip(o[O_PHI_0], pc[P_PHI_MIN], pc[P_PHI_MAX])
-    dxc[C_V_HAT] = velocity_observer(V, xc[C_V_HAT], o[O_F_HAT_V], g_V * (1.0 + xc[C_C_HAT]),
-                                     phi_s, pc[P_L_V])                                  # (R13)
+    dxc[C_V_HAT], dxc[C_PHI_M] = velocity_observer(
+        V, xc[C_V_HAT], xc[C_PHI_M], o[O_F_HAT_V], g_V * (1.0 + xc[C_C_HAT]), phi_s, pc[P_L_V],
+        pc[P_TAU_PHI])                                                                   # (R13)
     e_pred_q = _pitch_predictor(xc, q_f, o[O_F_HAT_Q], g_q, clip(o[O_DE_0], pc[P_DE_MIN],
                                                                    pc[P_DE_MAX]), pc, dxc)
-    _adaptation(xc, work, pc, o[O_ZB_V], e_pred_q, y_obs, L4, phi_s, g_V, M2, M3, dxc)
+    _adaptation(xc, work, pc, V - xc[C_V_HAT], e_pred_q, y_obs, L4, phi_s, g_V, M2, M3, dxc)
     if diag.shape[0] > 0:
         _write_diag(diag, xc, y[S_H] - xc[C_H_HAT], q_f, h_g, act_h, act_V, o, d_hat, G, g_q, g_V,
                     M2, M3)
@@ -522,7 +524,7 @@ class RobustController(ControllerBlock):
             "kappa_gamma": g.kappa_gamma, "kappa_alpha": g.kappa_alpha,
             "e_h0": g.altitude_error_scale, "k_h_max": g.altitude_gain_max,
             "l_q": ob.pitch_rate_gain, "w_de": ob.elevator_bandwidth,
-            "l_V": ob.velocity_gain,
+            "l_V": ob.velocity_gain, "tau_phi": ob.fuel_time_constant,
             "r_h": ob.altitude_noise ** 2 * ob.sample_time,
             "kf_q_y": 0.0, "kf_q_gamma": 0.0,
             "kf_q_theta": rad(ob.gyro_noise_deg) ** 2 * ob.sample_time, "kf_q_d": ob.lift_walk ** 2,
@@ -593,6 +595,7 @@ class RobustController(ControllerBlock):
         xc[C_P:C_P + N_KF_PACKED] = self.initial_covariance(y0[S_V], G0)
         xc[C_Q_HAT] = y0[S_Q]
         xc[C_V_HAT] = y0[S_V]
+        xc[C_PHI_M] = u0[0]
         xc[C_DE_M] = u0[1]
         n_work = self.work_size(fz)
         init_command_filters(xc, y0, r0, pc, data, np.zeros(n_work))
@@ -628,7 +631,8 @@ class RobustController(ControllerBlock):
         g = s.gains
         out.extend(complex(-k) for k in (g.k_h, g.k_gamma, g.k_alpha, g.k_q, g.k_V))
         out.extend([complex(-s.observer.pitch_rate_gain), complex(-s.observer.elevator_bandwidth),
-                    complex(-s.observer.velocity_gain)])
+                    complex(-s.observer.velocity_gain),
+                    complex(-1.0 / s.observer.fuel_time_constant)])
         ob = s.observer   # the observer's fastest pole at engagement: the innovation of h_hat
         out.append(complex(-(ob.initial_altitude / ob.altitude_noise) ** 2 / ob.sample_time))
         return out

@@ -202,14 +202,19 @@ def pitch_rate_predictor(q_hat, de_m, e, F_hat_q, g_q, de_cmd, l_q, w_de):
 
 
 @njit(cache=True, error_model="numpy")
-def velocity_observer(V_m, V_hat, F_hat_V, g_V, phi, l_V):
-    """Velocity estimate V_hat' = F_hat_V + g_V phi + l_V (V - V_hat), equation (R13).
+def velocity_observer(V_m, V_hat, phi_m, F_hat_V, g_V, phi_cmd, l_V, tau_phi):
+    """Velocity predictor, equation (R13).
 
-    The model (12) with output injection: the velocity law (42) acts on V_hat, so the sensor's
-    noise reaches the fuel command attenuated (by about sqrt(l_V T_s/2) per sample) instead of
-    multiplied by k_V/g_V, and without the lag a low-pass filter would add.
+    V_hat' = F_hat_V + g_V phi_m + l_V (V - V_hat), with phi_m' = (phi_cmd - phi_m)/tau_phi the
+    fuel flow as one lag: the model (12) with output injection. The velocity law (42) acts on
+    V_hat, so the sensor's noise reaches the fuel command attenuated instead of multiplied by
+    k_V/g_V; the velocity residual learns from the prediction error V - V_hat.
+
+    Returns
+    -------
+    (V_hat', phi_m')
     """
-    return F_hat_V + g_V * phi + l_V * (V_m - V_hat)
+    return F_hat_V + g_V * phi_m + l_V * (V_m - V_hat), (phi_cmd - phi_m) / tau_phi
 
 
 @njit(cache=True, error_model="numpy")

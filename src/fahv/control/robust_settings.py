@@ -47,7 +47,7 @@ class RobustGains:
     carry (docs/robust.md, "Gains").
     """
 
-    k_h: float = 0.4        # 1/s; altitude (35): 1 ft of h noise reaches alpha via k_h k_gamma/G
+    k_h: float = 0.55       # 1/s; altitude (35): > 1/2 (Theorem 1); h noise grows with k_h k_gamma
     k_gamma: float = 1.8    # 1/s; flight-path angle (36): about half the alpha loop
     k_alpha: float = 3.0    # 1/s; angle of attack (38): the pitch loop's low-frequency gain
     k_q: float = 14.0       # 1/s; pitch rate (40): ~11 rad/s crossover with 43 ms delay and lag
@@ -101,7 +101,8 @@ class RobustObserver:
     estimate_bias: bool = True        # estimate the rate-gyro bias (a biased gyro drifts alpha)
     pitch_rate_gain: float = 10.0     # 1/s: injection l_q of the pitch-rate predictor (R12)
     elevator_bandwidth: float = 30.0  # rad/s: servo and delay as one lag in the predictor
-    velocity_gain: float = 10.0       # 1/s: injection l_V of the velocity estimate (R13)
+    velocity_gain: float = 10.0       # 1/s: injection l_V of the velocity predictor (R13)
+    fuel_time_constant: float = 0.1   # s: fuel valve and feed line as one lag in the predictor
 
     def __post_init__(self) -> None:
         _check_fields("observer", self)
@@ -118,17 +119,17 @@ class RobustAdaptation:
 
     theta_k' = Proj(beta_k dz(e_k) phi_k/(phi_k^T phi_k) - sigma_k theta_k): with the normalized
     regressor F_hat_k' = beta_k dz(e_k), so beta_k is an integral gain in the channel's own units.
-    The velocity residual and the thrust effectiveness learn from the compensated velocity error,
-    the moment residual from the pitch-rate prediction error (R12), the lift residual from the
-    altitude innovation with the observer's gain.
+    The velocity residual and the thrust effectiveness learn from the velocity prediction error
+    (R13), the moment residual from the pitch-rate prediction error (R12), the lift residual from
+    the altitude innovation with the observer's gain.
     """
 
-    beta_V: float = 16.0          # (ft/s^2)/(ft/s)/s; k_V^2/4: a critically damped PI V loop
+    beta_V: float = 25.0          # (ft/s^2)/(ft/s)/s; l_V^2/4: the V predictor critically damped
     beta_q: float = 25.0          # (rad/s^2)/(rad/s)/s; l_q^2/4: the predictor critically damped
     sigma_V: float = 0.001        # 1/s; leak toward 0, slow beside the loop (1000 s)
     sigma_gamma: float = 0.001    # 1/s; leak of the lift residual
     sigma_q: float = 0.001        # 1/s; leak of the moment residual
-    dead_zone_V: float = 0.1      # ft/s; the V sensor's noise: below it, no learning
+    dead_zone_V: float = 0.05     # ft/s; half the V sensor's noise: below it, no learning
     dead_zone_q: float = 2e-4     # rad/s; about the gyro's noise (0.01 deg/s)
     bound_V: float = 40.0         # ft/s^2; |F_V residual| <= 30 % of thrust (~60) + drag (~30)
     bound_gamma: float = 0.004    # rad/s; |lift residual| <= the lift's g/V (4e-3) at Mach 8
@@ -248,7 +249,7 @@ class Governor:
     omega: float = 0.15        # rad/s; catch-up after a bound released, 5 x the 0.03 prefilter
     zeta: float = 1.0          # no overshoot when catching up
     hdot_max: float = 600.0    # ft/s; climb/descent rate (~4.4 deg of flight path at 7800 ft/s)
-    hddot_max: float = 40.0    # ft/s^2; 1.25 g normal acceleration: 0.06 rad/s prefilters pass
+    hddot_max: float = 36.0    # ft/s^2; the 0.06 rad/s prefilters (35.9) pass; more loses +-30 %
     rate_tau: float = 2.0      # s; how softly a rate bound is approached
     phi_margin: float = 0.03   # fuel-ratio headroom for the velocity feedback
 
