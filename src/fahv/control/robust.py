@@ -273,6 +273,9 @@ def _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, g_V,
         de_0 = elevator_law(e_q, zb_alpha, xc[C_QDOT_C], F_hat_q, g_q, pc[P_K_Q], pc[P_EB_Q],
                             kap)                                                          # (40)
         de_s = clip(de_0, pc[P_DE_MIN], pc[P_DE_MAX])
+        f_V, _, _, _, _, _ = control_oriented_model_at(                  # drag at the new delta_e
+            qS, V, alpha_hat, gamma_hat, phi_s, de_s, pc[P_QUASI_STATIC] > 0.5, p_nom)
+        F_hat_V = f_V + y_V
         phi_0 = velocity_law(e_V, xc[C_VDOT_G], F_hat_V, g_V * (1.0 + xc[C_C_HAT]), pc[P_K_V],
                              pc[P_EB_V], kap)                                             # (42)
         phi_s = clip(phi_0, pc[P_PHI_MIN], pc[P_PHI_MAX])

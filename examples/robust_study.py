@@ -1,0 +1,154 @@
+"""The robust controller's study (issue 13): paper cases, manoeuvre library and random30 Monte Carlo.
+
+For the ``ideal`` and the ``realistic`` profile it flies (1) the paper scenario nominal/plus30/minus30
+with ``robust`` and, side by side, the paper's presets; (2) the manoeuvre library of
+``data/scenarios`` in the three cases; (3) random30 Monte Carlo studies (``--runs`` draws for each
+``--seed``), split by the sign of the net direct lift. It writes Markdown tables and JSON to
+``--out`` (finished Monte Carlo batches are kept there: a second call resumes).
+
+Run: ``python examples/robust_study.py --runs 1000`` (about 40 minutes on 2 cores);
+``--runs 50 --skip-library`` for a quick look.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import math
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from fahv.sim.montecarlo import run_monte_carlo
+from fahv.sim.requirements import check_requirements, failed_names
+from fahv.sim.run import simulate
+from fahv.sim.scenario import load_scenario, paper_scenario
+
+CASES = ("nominal", "plus30", "minus30")
+PROFILES = ("ideal", "realistic")
+LIBRARY = ("descent", "climb", "climb-decelerating", "descent-accelerating",
+           "paper-prefilters-0.06", "paper-prefilters-0.1")
+TRACKING = {"altitude_tracking_settled", "altitude_tracking_run", "velocity_tracking_settled",
+            "velocity_tracking_run"}
+
+
+def _row(name, case, prof, r) -> dict:
+    m = r.metrics
+    return {"scenario": name, "case": case, "profile": prof, "status": r.status,
+            "max_e_h": m["max_abs_e_h"], "max_e_V": m["max_abs_e_V"],
+            "alpha_err_deg": m["max_abs_alpha_error_settled_deg"],
+            "osc_deg_s": m["rms_q_hp_final_deg"],
+            "failed": failed_names(check_requirements(m, case))}
+
+
+def paper_cases(presets) -> list[dict]:
+    """Item 1 (and 4): the paper scenario with every preset, both profiles, three cases."""
+    rows = []
+    for preset in presets:
+        for prof in PROFILES:
+            for case in CASES:
+                r = simulate(controller=preset, scenario=paper_scenario(uncertainty=case),
+                             profile=prof)
+                rows.append({"preset": preset, **_row("paper", case, prof, r)})
+    return rows
+
+
+def library() -> list[dict]:
+    """Item 2: the manoeuvre library with ``robust``."""
+    rows = []
+    for name in LIBRARY:
+        for prof in PROFILES:
+            for case in CASES:
+                sc = load_scenario(name).replace(uncertainty=case)
+                rows.append(_row(name, case, prof, simulate(controller="robust", scenario=sc,
+                                                           profile=prof)))
+    return rows
+
+
+def monte_carlo(runs: int, seeds, out: Path) -> list[dict]:
+    """Item 3: random30 with ``robust``, per profile and seed."""
+    rows = []
+    for prof in PROFILES:
+        for seed in seeds:
+            t0 = time.perf_counter()
+            res = run_monte_carlo(runs, seed=seed, controller="robust", profile=prof,
+                                  out_dir=out / f"mc_{prof}_seed{seed}", progress=False)
+            recs = res.runs
+            lost = [r for r in recs if r["status"] != "completed"]
+            fails = collections.Counter(f for r in recs for f in r["failed_requirements"])
+            split = {}
+            for label, sel in (("NDL > 0", [r for r in recs if r["net_direct_lift"] > 0]),
+                               ("NDL <= 0", [r for r in recs if r["net_direct_lift"] <= 0])):
+                split[label] = {"draws": len(sel), "lost": sum(r["status"] != "completed"
+                                                               for r in sel),
+                                "success": float(np.mean([r["success"] for r in sel]))}
+            rows.append({"profile": prof, "seed": seed, "draws": len(recs), "lost": len(lost),
+                         "lost_runs": [(r["run"], round(r["net_direct_lift"], 3), r["message"])
+                                       for r in lost],
+                         "success": res.success_rate, "failed": dict(fails), "split": split,
+                         "wall_s": time.perf_counter() - t0})
+    return rows
+
+
+def _md_cases(rows, with_preset: bool) -> str:
+    head = ("| preset " if with_preset else "| scenario ") + \
+        "| profile | case | status | max e_h ft | max e_V ft/s | alpha err deg | osc deg/s | " \
+        "failing requirements |"
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for r in rows:
+        first = r["preset"] if with_preset else r["scenario"]
+        lines.append(f"| {first} | {r['profile']} | {r['case']} | {r['status']} | "
+                     f"{r['max_e_h']:.2f} | {r['max_e_V']:.2f} | {r['alpha_err_deg']:.3f} | "
+                     f"{r['osc_deg_s']:.3f} | {', '.join(r['failed']) or '-'} |")
+    return "\n".join(lines) + "\n"
+
+
+def _md_mc(rows) -> str:
+    lines = ["| profile | seed | draws | lost | success | NDL > 0 (draws, success) | "
+             "NDL <= 0 (draws, success) | failing requirements (runs) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        p, n = r["split"]["NDL > 0"], r["split"]["NDL <= 0"]
+        fails = ", ".join(f"{k} {v}" for k, v in sorted(r["failed"].items(), key=lambda kv: -kv[1]))
+        lines.append(f"| {r['profile']} | {r['seed']} | {r['draws']} | {r['lost']} | "
+                     f"{100 * r['success']:.1f} % | {p['draws']}, {100 * p['success']:.1f} % | "
+                     f"{n['draws']}, {100 * n['success']:.1f} % | {fails} |")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    """Command line: see the module docstring."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--runs", type=int, default=1000)
+    ap.add_argument("--seed", type=int, action="append", default=None)
+    ap.add_argument("--out", type=Path, default=Path("results/robust_study"))
+    ap.add_argument("--skip-library", action="store_true")
+    ap.add_argument("--skip-mc", action="store_true")
+    args = ap.parse_args()
+    seeds = args.seed or [1, 2]
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    report = [f"# Robust controller study\n\nmachine: {platform.processor() or platform.machine()}"
+              f", {platform.system()} {platform.release()}, Python {platform.python_version()}\n"]
+    rows = paper_cases(["robust", "default", "full-scaled", "paper", "nominal-backstepping"])
+    (out / "paper.json").write_text(json.dumps(rows, indent=1))
+    report += ["## 1. Paper scenario (robust, and the paper's presets side by side)\n",
+               _md_cases(rows, True)]
+    if not args.skip_library:
+        rows = library()
+        (out / "library.json").write_text(json.dumps(rows, indent=1))
+        report += ["## 2. Manoeuvre library (robust)\n", _md_cases(rows, False)]
+    if not args.skip_mc:
+        rows = monte_carlo(args.runs, seeds, out)
+        (out / "montecarlo.json").write_text(json.dumps(rows, indent=1, default=str))
+        report += ["## 3. random30 Monte Carlo (robust)\n", _md_mc(rows)]
+    (out / "report.md").write_text("\n".join(report))
+    print("\n".join(report))
+    print(f"wrote {out / 'report.md'}")
+
+
+if __name__ == "__main__":
+    main()

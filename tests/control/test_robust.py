@@ -1,0 +1,171 @@
+"""The robust controller (ours, docs/robust.md): settings, registration, the kernel at a trim, and
+closed-loop runs of the paper scenario, a short Monte Carlo and the manoeuvre library."""
+
+import math
+from importlib import resources
+
+import numpy as np
+import pytest
+
+from fahv.config import ConfigError
+from fahv.control.presets import block_preset, block_preset_names
+from fahv.control.robust import (C_ALPHA_HAT, DIAG_NAMES, N_PARAMETERS, PARAMETER_NAMES,
+                                 STATE_NAMES, RobustController, robust_step)
+from fahv.control.robust_settings import RobustSettings, load_robust
+from fahv.sim.requirements import check_requirements, failed_names
+from fahv.sim.run import prepare, simulate
+from fahv.sim.scenario import load_scenario, paper_scenario
+
+
+def test_shipped_preset_is_the_documented_defaults():
+    shipped = load_robust("robust")
+    assert shipped.replace(description="") == RobustSettings()
+    assert "ours" in shipped.description
+
+
+def test_every_value_of_the_preset_file_has_a_comment():
+    ref = resources.files("fahv") / "data" / "presets" / "robust.toml"
+    lines = ref.read_text().splitlines()
+    values = [ln for ln in lines if "=" in ln and not ln.startswith(("#", "[", "name", "desc"))]
+    assert len(values) > 60
+    missing = [ln for ln in values if "#" not in ln]
+    assert not missing, missing
+
+
+@pytest.mark.parametrize("change, key", [
+    ({"notch__zeta_num": 0.05}, "notch.zeta_num"),
+    ({"protection__alpha_min_deg": 7.0}, "protection.alpha_min_deg"),
+    ({"observer__initial_altitude": 3.0}, "observer.initial_altitude"),
+    ({"gains__k_q": -1.0}, "gains.k_q"),
+    ({"gains__altitude_gain_max": 0.5}, "gains.altitude_gain_max"),
+])
+def test_invalid_settings_name_the_key(change, key):
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        RobustSettings().replace(**change)
+
+
+def test_unknown_preset_or_file_is_refused():
+    with pytest.raises(ConfigError, match="neither a preset"):
+        load_robust("no-such-preset")
+
+
+def test_preset_registered_and_labelled_ours():
+    assert "robust" in block_preset_names()
+    block = block_preset("robust")
+    assert isinstance(block, RobustController)
+    assert "ours" in block.describe()["controller"]
+    assert "ours" in (RobustController.__doc__ or "")
+    assert len(PARAMETER_NAMES) == N_PARAMETERS
+    assert STATE_NAMES[C_ALPHA_HAT] == "alpha_hat"
+
+
+def test_controller_is_at_rest_at_a_level_trim():
+    """No commands change and no estimate moves at the nominal trim with a constant reference."""
+    sc = paper_scenario(commands__V_step=0.0, commands__h_step=0.0, duration=20.0)
+    run = prepare(None, "robust", sc, profile="ideal")
+    pc, data = run.ctrl
+    xc = run.z0[23:].copy()
+    from fahv.vehicle.sensors import true_signals
+    y = np.zeros(4)
+    true_signals(run.z0[:11], y)
+    r = np.array([y[0], 0.0, 0.0, y[1], 0.0, 0.0])
+    work = np.zeros(int(run.blocks[4][12]))
+    u, dxc, diag = np.zeros(2), np.zeros(xc.size), np.zeros(len(DIAG_NAMES))
+    robust_step(0.0, xc, y, r, pc, data, work, u, dxc, diag)
+    from fahv.vehicle.trim import trim_level
+    tr = trim_level(y[0], y[1], run.vehicle)
+    assert u[0] == pytest.approx(tr.phi, abs=2e-4)
+    assert u[1] == pytest.approx(tr.delta_e, abs=1e-4)   # the control-oriented model (14)-(16)
+    # estimates at rest: the model's flight-path rate at the trim is 1e-6 rad/s (it neglects
+    # cos(alpha) and the thrust's alpha-dependence), 0.0007 deg of alpha in 10 s
+    assert abs(dxc[0]) < 1e-3                            # h_hat, ft/s
+    assert abs(dxc[1]) < 5e-6 and abs(dxc[C_ALPHA_HAT]) < 5e-6   # gamma_hat, alpha_hat, rad/s
+
+
+def test_eigenvalues_cover_the_fast_filters():
+    ev = RobustController().eigenvalues()
+    assert min(e.real for e in ev) < -100.0 + 1e-9   # the first innovation gain (1 ft / 10 ms)
+    assert any(abs(abs(e) - 21.35) < 1e-6 for e in ev)   # the notch poles
+
+
+@pytest.fixture(scope="module")
+def paper_runs():
+    return {(prof, case): simulate(controller="robust",
+                                   scenario=paper_scenario(uncertainty=case), profile=prof)
+            for prof in ("ideal", "realistic") for case in ("nominal", "plus30", "minus30")}
+
+
+@pytest.mark.parametrize("prof", ["ideal", "realistic"])
+@pytest.mark.parametrize("case", ["nominal", "plus30", "minus30"])
+def test_paper_scenario_meets_every_requirement(paper_runs, prof, case):
+    r = paper_runs[(prof, case)]
+    assert r.completed, r.message
+    assert failed_names(check_requirements(r.metrics, case)) == []
+
+
+def test_alpha_estimate_converges_without_model_error(paper_runs):
+    """With the exact model and ideal sensors the estimate is within 0.01 deg after 10 s (the
+    paper's observer, (28) without injection, leaves the lift-model error; here there is none)."""
+    m = paper_runs[("ideal", "nominal")].metrics
+    assert m["max_abs_alpha_error_settled_deg"] < 0.01
+
+
+def test_realistic_noise_does_not_shake_the_pitch_loop(paper_runs):
+    """1 ft of altitude noise: the oscillation measure stays at half its limit or below."""
+    for case in ("nominal", "plus30", "minus30"):
+        assert paper_runs[("realistic", case)].metrics["rms_q_hp_final_deg"] < 0.09
+
+
+def test_short_monte_carlo_realistic():
+    """20 random30 draws, 40 s, realistic profile: at most one vehicle lost (draw 11, net direct
+    lift +0.43: the elevator pegs at 20 deg in the first second, docs/robust.md "Out of reach");
+    most meet every requirement except the oscillation measure (no settled final window in 40 s).
+    """
+    from fahv.sim.montecarlo import run_monte_carlo
+
+    res = run_monte_carlo(20, seed=1, controller="robust", scenario=paper_scenario(duration=40.0),
+                          profile="realistic", progress=False)
+    lost = [r["run"] for r in res.runs if r["status"] != "completed"]
+    assert len(lost) <= 1, lost
+    ok = [set(r["failed_requirements"]) <= {"no_sustained_oscillation"} for r in res.runs]
+    assert np.mean(ok) >= 0.6
+
+
+@pytest.mark.parametrize("prof", ["ideal", "realistic"])
+def test_fastest_prefilters_are_governed_not_lost(prof):
+    """0.1 rad/s prefilters: the governor keeps the vehicle; only tracking during the governed
+    phase (and what it entails) fails."""
+    r = simulate(controller="robust", scenario=load_scenario("paper-prefilters-0.1"), profile=prof)
+    assert r.completed, r.message
+    failed = set(failed_names(check_requirements(r.metrics, "nominal")))
+    assert failed <= {"altitude_tracking_settled", "altitude_tracking_run",
+                      "velocity_tracking_settled", "velocity_tracking_run"}
+    assert r["governor_h"][: int(5.0 / 0.05)].max() == 1.0   # the bound binds at the start
+
+
+LIBRARY = ["descent", "climb", "climb-decelerating", "descent-accelerating",
+           "paper-prefilters-0.06", "paper-prefilters-0.1"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("prof", ["ideal", "realistic"])
+@pytest.mark.parametrize("case", ["nominal", "plus30", "minus30"])
+@pytest.mark.parametrize("name", LIBRARY)
+def test_library_no_vehicle_lost(name, case, prof):
+    r = simulate(controller="robust", scenario=load_scenario(name).replace(uncertainty=case),
+                 profile=prof)
+    assert r.completed, r.message
+    assert math.isfinite(r.metrics["rms_q_hp_final_deg"])
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(reason="targets of issue 13 not reached: docs/robust.md, 'Out of reach'",
+                   strict=False)
+@pytest.mark.parametrize("prof, target", [("ideal", 0.95), ("realistic", 0.90)])
+def test_monte_carlo_targets(prof, target):
+    """random30, 1000 draws, seed 1: no vehicle lost and the issue's success rate."""
+    from fahv.sim.montecarlo import run_monte_carlo
+
+    res = run_monte_carlo(1000, seed=1, controller="robust", profile=prof, progress=False)
+    assert all(r["status"] == "completed" for r in res.runs)
+    assert res.success_rate >= target

@@ -1,0 +1,210 @@
+"""Each kernel of the robust controller (docs/robust.md, (R1)-(R13)) against a hand-evaluated case."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.linalg import solve_continuous_are
+
+from fahv.control import robust_kernels as rk
+from fahv.control.model import dynamic_pressure_area, quasi_static_eta
+from fahv.vehicle.forces import thrust_coefficients
+from fahv.vehicle.parameters import default_parameters
+
+
+def test_notch_R1_unit_dc_gain_and_depth():
+    w, zn, zd = 21.35, 0.02, 0.04
+    # DC: at rest x = u/w^2, x' = 0 -> y = u and no motion
+    u = 0.01
+    dx, ddx = rk.notch_derivatives(u / w ** 2, 0.0, u, w, zd)
+    assert (dx, ddx) == (0.0, pytest.approx(0.0, abs=1e-18))
+    assert rk.notch_output(0.0, u, w, zn, zd) == u
+    # y = u + 2 (zn - zd) w x': by hand with x' = 0.5
+    assert rk.notch_output(0.5, 1.0, w, zn, zd) == pytest.approx(1.0 + 2 * (-0.02) * w * 0.5)
+    # frequency response of the state-space form equals N(jw) = (s^2+2 zn w s+w^2)/(s^2+2 zd w s+w^2)
+    for om in (5.0, w, 40.0):
+        s = 1j * om
+        X = 1.0 / (s * s + 2 * zd * w * s + w * w)       # x per unit u
+        Y = 1.0 + 2 * (zn - zd) * w * s * X
+        N = (s * s + 2 * zn * w * s + w * w) / (s * s + 2 * zd * w * s + w * w)
+        assert Y == pytest.approx(N, rel=1e-12)
+    assert abs((1.0 + 2 * (zn - zd) * w * 1j * w / (2 * zd * w * 1j * w))) == pytest.approx(zn / zd)
+
+
+def test_lift_slope_R9_by_hand():
+    par = default_parameters()
+    p = par.to_array()
+    V, h, a, de = 7846.4, 85000.0, 0.0219, 0.14
+    qS = dynamic_pressure_area(V, h, p)
+    G_rigid = qS * par["CL_a"] / (par["m"] * V)
+    assert rk.lift_slope(qS, V, a, de, False, p) == pytest.approx(G_rigid, rel=1e-14)
+    # with N_a2 = 0 and N_eta = 0, eta_qs is linear in alpha: d eta_i/d alpha = qS N_a_i / w_i^2
+    deta = qS * np.asarray(par["N_a"]) / np.asarray(par["omega"]) ** 2
+    G = G_rigid + qS * float(np.dot(par["CL_eta"], deta)) / (par["m"] * V)
+    assert rk.lift_slope(qS, V, a, de, True, p) == pytest.approx(G, rel=1e-9)
+    e1 = quasi_static_eta(qS, a + 1e-3, de, -de, p)
+    e0 = quasi_static_eta(qS, a, de, -de, p)
+    assert (e1[0] - e0[0]) / 1e-3 == pytest.approx(deta[0], rel=1e-9)
+
+
+def test_thrust_lift_R9_by_hand():
+    p = default_parameters().to_array()
+    V, h, a, gam, phi = 8000.0, 90000.0, 0.03, 0.02, 0.5
+    qS = dynamic_pressure_area(V, h, p)
+    ct_phi, ct = thrust_coefficients(a, p)
+    m = default_parameters()["m"]
+    T_m = qS * (ct_phi * phi + ct) / m
+    term, slope = rk.thrust_lift(qS, V, a, gam, phi, p)
+    assert term == pytest.approx(T_m * math.sin(a) / V + 32.17 * (1 - math.cos(gam)) / V, rel=1e-13)
+    assert slope == pytest.approx(T_m * math.cos(a) / V, rel=1e-13)
+
+
+def test_packed_covariance_round_trip():
+    A = np.arange(36.0).reshape(6, 6)
+    S = A + A.T
+    packed = np.array([S[i, j] for i in range(6) for j in range(i, 6)])
+    assert packed.size == rk.N_KF_PACKED
+    P = np.zeros((6, 6))
+    rk.unpack_covariance(packed, P)
+    np.testing.assert_array_equal(P, S)
+    assert rk.packed_index(2, 4) == rk.packed_index(4, 2) == 6 + 5 + 2
+
+
+def _riccati_matrices(G, s, ar):
+    A = np.zeros((6, 6))
+    A[0, 1] = 1.0
+    A[1, 1], A[1, 2], A[1, 3], A[1, 4] = -G, G, s, s * ar
+    A[2, 5] = -1.0
+    C = np.zeros((1, 6))
+    C[0, 0] = 1.0
+    return A, C
+
+
+def test_riccati_R3_matches_the_matrix_form():
+    rng = np.random.default_rng(3)
+    M = rng.normal(size=(6, 6))
+    P = M @ M.T * 1e-6
+    G, s, ar, r = 0.2, 1.1, 0.004, 1.6e-10
+    q = np.array([0.0, 0.0, 3e-10, 2.5e-11, 4e-8, 3e-14])
+    dpacked = np.zeros(21)
+    rk.riccati_derivative(P, G, s, ar, q, r, np.zeros((6, 6)), dpacked)
+    A, C = _riccati_matrices(G, s, ar)
+    ref = A @ P + P @ A.T + np.diag(q) - P @ C.T @ C @ P / r
+    got = np.zeros((6, 6))
+    rk.unpack_covariance(dpacked, got)
+    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+
+
+def test_riccati_steady_state_is_the_algebraic_solution():
+    """At the steady-state covariance of a reduced, observable model the derivative vanishes."""
+    G, r = 0.2, 1.6e-10
+    A = np.array([[0.0, 1.0, 0.0], [0.0, -G, 1.0], [0.0, 0.0, 0.0]])   # y, gamma, d
+    C = np.array([[1.0, 0.0, 0.0]])
+    Q = np.diag([0.0, 0.0, 2.5e-11])
+    P3 = solve_continuous_are(A.T, C.T, Q, np.array([[r]]))
+    P = np.zeros((6, 6))
+    idx = [0, 1, 3]                  # y, gamma, d in the kernel's order; theta, g, b uncoupled
+    for i, a in enumerate(idx):
+        for j, b in enumerate(idx):
+            P[a, b] = P3[i, j]
+    dpacked = np.zeros(21)
+    # theta and g absent: G (theta - gamma) with P_theta = 0 contributes -G P_gamma only
+    rk.riccati_derivative(P, G, 1.0, 0.0, np.array([0, 0, 0, 2.5e-11, 0, 0.0]), r,
+                          np.zeros((6, 6)), dpacked)
+    out = np.zeros((6, 6))
+    rk.unpack_covariance(dpacked, out)
+    assert np.abs(out).max() < 1e-9 * np.abs(P3).max()
+
+
+def test_altitude_observer_R2_by_hand():
+    P = np.zeros((6, 6))
+    P[:, 0] = P[0, :] = [2e-10, 1e-10, 3e-10, 4e-12, 5e-9, -1e-13]
+    r = 1.6e-10
+    h, hh, gh, ah, bh, V, qf, rate = 85010.0, 85000.0, 0.001, 0.02, 1e-5, 8000.0, 0.002, 3e-4
+    dh, dg, da, db, e, Ld, Lg = rk.altitude_observer(h, hh, gh, ah, bh, V, qf, rate, P, r)
+    e_ref = 10.0 / 8000.0
+    assert e == pytest.approx(e_ref)
+    assert dh == pytest.approx(V * math.sin(gh) + V * (2e-10 / r) * e_ref)
+    assert dg == pytest.approx(rate + (1e-10 / r) * e_ref)
+    assert da == pytest.approx((qf - bh) - rate + (3e-10 - 1e-10) / r * e_ref)
+    assert db == pytest.approx(-1e-13 / r * e_ref)
+    assert (Ld, Lg) == (pytest.approx(4e-12 / r), pytest.approx(5e-9 / r))
+    # the pitch attitude alpha_hat + gamma_hat integrates the bias-corrected gyro plus L_theta e
+    assert dg + da == pytest.approx(qf - bh + 3e-10 / r * e_ref)
+
+
+def test_limited_command_filter_R4():
+    # unlimited: the paper's linear filter w^2 (u - x) - 2 z w x'
+    d1, d2 = rk.limited_command_filter(0.1, 0.3, 0.2, 10.0, 0.9, -1.0, 1.0, 100.0)
+    assert (d1, d2) == (0.3, pytest.approx(100.0 * 0.1 - 18.0 * 0.3))
+    # magnitude limit: the input is clipped to hi
+    _, d2 = rk.limited_command_filter(0.0, 0.0, 5.0, 10.0, 0.9, -1.0, 1.0, 100.0)
+    assert d2 == pytest.approx(100.0 * 1.0)
+    # rate limit: w/(2 z) (u - x) clipped to 0.5, then 2 z w (0.5 - x')
+    _, d2 = rk.limited_command_filter(0.0, 0.1, 1.0, 10.0, 0.9, -2.0, 2.0, 0.5)
+    assert d2 == pytest.approx(18.0 * (0.5 - 0.1))
+
+
+def test_compensation_R5_by_hand():
+    assert rk.compensation_derivative(2.0, 0.5, 3.0, 0.7, 0.9, 0.1) == pytest.approx(
+        -1.0 + 3.0 * (-0.2) + 0.3)
+
+
+def test_governor_R6_transparent_and_bounded():
+    # on the reference and unbounded: the acceleration is the reference's
+    dx, dv, a, act = rk.governor_axis(10.0, 2.0, 10.0, 2.0, 0.7, 0.3, 1.0, -5.0, 5.0, -50.0, 50.0,
+                                      2.0)
+    assert (dx, dv, a, act) == (2.0, 0.7, 0.7, 0.0)
+    # off the reference: a0 = a_r + w^2 (x_r - x) + 2 z w (v_r - v)
+    _, _, a, _ = rk.governor_axis(9.0, 1.0, 10.0, 2.0, 0.7, 0.3, 1.0, -5.0, 5.0, -50.0, 50.0, 2.0)
+    assert a == pytest.approx(0.7 + 0.09 + 0.6)
+    # acceleration bound
+    _, _, a, act = rk.governor_axis(0.0, 0.0, 0.0, 0.0, 9.0, 0.3, 1.0, -5.0, 5.0, -50.0, 50.0,
+                                    2.0)
+    assert (a, act) == (5.0, 1.0)
+    # rate bound approached with time constant tau: a <= (v_hi - v)/tau
+    _, _, a, act = rk.governor_axis(0.0, 49.0, 0.0, 49.0, 3.0, 0.3, 1.0, -5.0, 5.0, -50.0, 50.0,
+                                    2.0)
+    assert (a, act) == (0.5, 1.0)
+
+
+def test_dead_zone_R7():
+    assert rk.dead_zone(0.3, 0.1) == pytest.approx(0.2)
+    assert rk.dead_zone(-0.3, 0.1) == pytest.approx(-0.2)
+    assert rk.dead_zone(0.05, 0.1) == 0.0
+
+
+def test_projected_law_R8():
+    theta = np.array([0.5, 1.0, -1.0])
+    phi = np.array([0.2, 0.3, 0.5])
+    d = np.zeros(3)
+    n = rk.projected_law(theta, phi, 2.0, 3.0, 0.1, 1.0, 0.0, d)
+    assert n == pytest.approx(0.38)
+    # theta_i' = beta e phi_i/n - sigma theta_i, and 0 where on the bound pointing outward
+    assert d[0] == pytest.approx(6.0 * 0.2 / 0.38 - 0.05)
+    assert d[1] == 0.0                                   # at +1, rate > 0: projected
+    assert d[2] == pytest.approx(6.0 * 0.5 / 0.38 + 0.1)  # at -1, rate > 0: inward, kept
+    # with the normalized regressor, theta'^T phi = beta e - sigma theta^T phi (inside the box)
+    theta = np.array([0.1, 0.2, 0.3])
+    rk.projected_law(theta, phi, 2.0, 3.0, 0.1, 10.0, 0.0, d)
+    assert d @ phi == pytest.approx(6.0 - 0.1 * theta @ phi)
+    # an extra regressor energy enlarges the normalization
+    assert rk.projected_law(theta, phi, 2.0, 3.0, 0.1, 10.0, 0.25, d) == pytest.approx(0.63)
+
+
+def test_altitude_gain_factor_R10():
+    assert rk.altitude_gain_factor(0.0, 3.0, 3.0) == 1.0
+    assert rk.altitude_gain_factor(3.0, 3.0, 3.0) == 2.0
+    assert rk.altitude_gain_factor(-30.0, 3.0, 3.0) == 3.0
+
+
+def test_pitch_rate_predictor_R12():
+    dq, dde = rk.pitch_rate_predictor(0.01, 0.1, 0.002, 1.5, -14.0, 0.12, 10.0, 30.0)
+    assert dq == pytest.approx(1.5 - 14.0 * 0.1 + 10.0 * 0.002)
+    assert dde == pytest.approx(30.0 * 0.02)
+
+
+def test_velocity_observer_R13():
+    dV, dphi = rk.velocity_observer(8000.2, 8000.0, 0.3, -12.0, 50.0, 0.4, 10.0, 0.1)
+    assert dV == pytest.approx(-12.0 + 15.0 + 2.0)
+    assert dphi == pytest.approx(1.0)
