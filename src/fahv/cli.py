@@ -501,3 +501,30 @@ def main() -> None:
 
 if __name__ == "__main__":  # pragma: no cover
     main()
+
+
+@app.command("check-design")
+def check_design_command(
+    controller: list[str] = typer.Option(
+        [], "--controller", help="Preset name (repeat); default: every shipped preset (default, "
+                                 "full-scaled, paper, nominal-backstepping, robust)."),
+    json_path: Optional[Path] = typer.Option(None, "--json", help="Also write the results as JSON."),
+) -> None:
+    """Check presets against the stability theorem of Section VI: g_gamma bounds, the gain
+    conditions, c, lambda and the ultimate bound of the tracking errors."""
+    import json
+
+    from fahv.design_check import check_design, render_design_check, to_jsonable
+    from fahv.sim.results import atomic_write
+
+    names = controller or ["default", "full-scaled", "paper", "nominal-backstepping", "robust"]
+    results = []
+    with _user_errors():
+        for name in names:
+            res = check_design(name)
+            results.append(res)
+            _out.print(render_design_check(res), markup=False, highlight=False, soft_wrap=True)
+        if json_path is not None:
+            with atomic_write(json_path, "w") as fh:
+                json.dump(to_jsonable([r.as_dict() for r in results]), fh, indent=2)
+            _out.print(f"wrote {json_path}", markup=False, highlight=False)
