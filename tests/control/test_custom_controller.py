@@ -2,6 +2,7 @@
 flies the paper scenario through the same compiled loop, and sees only its measurements."""
 
 import importlib.util
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,7 @@ EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "custom_linear_cont
 def example():
     spec = importlib.util.spec_from_file_location("custom_linear_controller", EXAMPLE)
     mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod    # numba resolves the kernel's module by name
     spec.loader.exec_module(mod)
     return mod
 
