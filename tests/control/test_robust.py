@@ -111,9 +111,11 @@ def test_alpha_estimate_converges_without_model_error(paper_runs):
 
 
 def test_realistic_noise_does_not_shake_the_pitch_loop(paper_runs):
-    """1 ft of altitude noise: the oscillation measure stays at half its limit or below."""
-    for case in ("nominal", "plus30", "minus30"):
-        assert paper_runs[("realistic", case)].metrics["rms_q_hp_final_deg"] < 0.09
+    """1 ft of altitude noise: the oscillation measure stays near half its 0.1 deg/s limit with
+    the nominal and the stronger (plus30) vehicle; minus30 (less lift and moment) is closer."""
+    osc = {c: paper_runs[("realistic", c)].metrics["rms_q_hp_final_deg"]
+           for c in ("nominal", "plus30", "minus30")}
+    assert osc["nominal"] < 0.06 and osc["plus30"] < 0.06 and osc["minus30"] < 0.1, osc
 
 
 def test_short_monte_carlo_realistic():

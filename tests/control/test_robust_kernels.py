@@ -153,18 +153,23 @@ def test_compensation_R5_by_hand():
 def test_governor_R6_transparent_and_bounded():
     # on the reference and unbounded: the acceleration is the reference's
     dx, dv, a, act = rk.governor_axis(10.0, 2.0, 10.0, 2.0, 0.7, 0.3, 1.0, -5.0, 5.0, -50.0, 50.0,
-                                      2.0)
+                                      2.0, 100.0)
     assert (dx, dv, a, act) == (2.0, 0.7, 0.7, 0.0)
     # off the reference: a0 = a_r + w^2 (x_r - x) + 2 z w (v_r - v)
-    _, _, a, _ = rk.governor_axis(9.0, 1.0, 10.0, 2.0, 0.7, 0.3, 1.0, -5.0, 5.0, -50.0, 50.0, 2.0)
+    _, _, a, _ = rk.governor_axis(9.0, 1.0, 10.0, 2.0, 0.7, 0.3, 1.0, -5.0, 5.0, -50.0, 50.0, 2.0,
+                                  100.0)
     assert a == pytest.approx(0.7 + 0.09 + 0.6)
     # acceleration bound
     _, _, a, act = rk.governor_axis(0.0, 0.0, 0.0, 0.0, 9.0, 0.3, 1.0, -5.0, 5.0, -50.0, 50.0,
-                                    2.0)
+                                    2.0, 100.0)
     assert (a, act) == (5.0, 1.0)
+    # the catch-up term is clipped: 0.7 + clip(1.39, 0.5) = 1.2
+    _, _, a, _ = rk.governor_axis(9.0, 1.0, 10.0, 2.0, 0.7, 0.3, 1.0, -5.0, 5.0, -50.0, 50.0, 2.0,
+                                  0.5)
+    assert a == pytest.approx(1.2)
     # rate bound approached with time constant tau: a <= (v_hi - v)/tau
     _, _, a, act = rk.governor_axis(0.0, 49.0, 0.0, 49.0, 3.0, 0.3, 1.0, -5.0, 5.0, -50.0, 50.0,
-                                    2.0)
+                                    2.0, 100.0)
     assert (a, act) == (0.5, 1.0)
 
 

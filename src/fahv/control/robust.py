@@ -87,6 +87,7 @@ PARAMETER_NAMES = (
     "q_rate_max",
     "notch_on", "notch_omega", "notch_zeta_num", "notch_zeta_den",
     "gov_on", "gov_omega", "gov_zeta", "hdot_max", "hddot_max", "gov_tau", "phi_margin",
+    "catch_h", "catch_V",
     "phi_min", "phi_max", "de_min", "de_max",
 )
 (P_QUASI_STATIC, P_PASSES, P_METHOD,
@@ -102,8 +103,9 @@ PARAMETER_NAMES = (
  P_Q_RATE_MAX,
  P_NOTCH_ON, P_NOTCH_OMEGA, P_NOTCH_ZETA_NUM, P_NOTCH_ZETA_DEN,
  P_GOV_ON, P_GOV_OMEGA, P_GOV_ZETA, P_HDOT_MAX, P_HDDOT_MAX, P_GOV_TAU, P_PHI_MARGIN,
- P_PHI_MIN, P_PHI_MAX, P_DE_MIN, P_DE_MAX) = range(73)
-N_PARAMETERS = 73
+ P_CATCH_H, P_CATCH_V,
+ P_PHI_MIN, P_PHI_MAX, P_DE_MIN, P_DE_MAX) = range(75)
+N_PARAMETERS = 75
 assert len(PARAMETER_NAMES) == N_PARAMETERS and len(STATE_NAMES) == C_THETA
 
 METHODS = {"exact": METHOD_EXACT, "km": METHOD_KM, "ekm": METHOD_EKM, "eiasc": METHOD_EIASC,
@@ -179,7 +181,8 @@ def _altitude_governor(xc, r, pc, dxc):
     hm = pc[P_HDOT_MAX]
     dxc[C_HG], dxc[C_HDOT_G], a, act = governor_axis(
         xc[C_HG], xc[C_HDOT_G], r[R_HD], r[R_HDOT_D], r[R_HDDOT_D], pc[P_GOV_OMEGA],
-        pc[P_GOV_ZETA], -pc[P_HDDOT_MAX], pc[P_HDDOT_MAX], -hm, hm, pc[P_GOV_TAU])
+        pc[P_GOV_ZETA], -pc[P_HDDOT_MAX], pc[P_HDDOT_MAX], -hm, hm, pc[P_GOV_TAU],
+        pc[P_CATCH_H])
     return xc[C_HG], xc[C_HDOT_G], a, act
 
 
@@ -195,7 +198,8 @@ def _velocity_governor(xc, r, pc, F_hat_V, g_V, dxc):
     hi = F_hat_V + g_V * (pc[P_PHI_MAX] - pc[P_PHI_MARGIN])
     dxc[C_VG], dxc[C_VDOT_G], _, act = governor_axis(
         xc[C_VG], xc[C_VDOT_G], r[R_VD], r[R_VDOT_D], r[R_VDDOT_D], pc[P_GOV_OMEGA],
-        pc[P_GOV_ZETA], -math.inf, math.inf, min(lo, hi), max(lo, hi), pc[P_GOV_TAU])
+        pc[P_GOV_ZETA], -math.inf, math.inf, min(lo, hi), max(lo, hi), pc[P_GOV_TAU],
+        pc[P_CATCH_V])
     return xc[C_VG], xc[C_VDOT_G], act
 
 
@@ -241,8 +245,10 @@ def _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, g_V,
     zb_V = e_V - xc[C_XI_V]
     k_h = pc[P_K_H] * altitude_gain_factor(e_h, pc[P_E_H0], pc[P_K_H_MAX])                # (R10)
     gamma_d = gamma_virtual(V, e_h, hdot_g, k_h)                                          # (35)
-    phi_s = 0.2
-    de_s = 0.0
+    # thrust-dependent terms (moment, lift, drag is phi-free) at the fuel flow the servo has now
+    # (the predictor's lagged phi_m), the elevator's drag at the new command (R13)
+    phi_m = xc[C_PHI_M]
+    de_s = xc[C_DE_M]
     de_0 = 0.0
     phi_0 = 0.0
     F_hat_V = 0.0
@@ -250,12 +256,13 @@ def _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, g_V,
     F_hat_q = 0.0
     alpha_d = 0.0
     q_d = 0.0
-    G_e = G
+    G_lift = lift_slope(qS, V, alpha_hat, 0.0, pc[P_QUASI_STATIC] > 0.5, p_nom)         # (R9)
+    G_e = G_lift
     for _ in range(int(pc[P_PASSES])):
         f_V, f_gamma, f_q, _, _, _ = control_oriented_model_at(
-            qS, V, alpha_hat, gamma_hat, phi_s, de_s, pc[P_QUASI_STATIC] > 0.5, p_nom)
-        G_e = lift_slope(qS, V, alpha_hat, de_s, pc[P_QUASI_STATIC] > 0.5, p_nom)       # (R9)
-        t_term, t_slope = thrust_lift(qS, V, alpha_hat, gamma_hat, phi_s, p_nom)        # (R9)
+            qS, V, alpha_hat, gamma_hat, phi_m, de_s, pc[P_QUASI_STATIC] > 0.5, p_nom)
+        t_term, t_slope = thrust_lift(qS, V, alpha_hat, gamma_hat, phi_m, p_nom)        # (R9)
+        G_e = G_lift
         f_gamma += t_term
         G_e += t_slope
         F_hat_V = f_V + y_V
@@ -274,11 +281,10 @@ def _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, g_V,
                             kap)                                                          # (40)
         de_s = clip(de_0, pc[P_DE_MIN], pc[P_DE_MAX])
         f_V, _, _, _, _, _ = control_oriented_model_at(                  # drag at the new delta_e
-            qS, V, alpha_hat, gamma_hat, phi_s, de_s, pc[P_QUASI_STATIC] > 0.5, p_nom)
+            qS, V, alpha_hat, gamma_hat, phi_m, de_s, pc[P_QUASI_STATIC] > 0.5, p_nom)
         F_hat_V = f_V + y_V
         phi_0 = velocity_law(e_V, xc[C_VDOT_G], F_hat_V, g_V * (1.0 + xc[C_C_HAT]), pc[P_K_V],
                              pc[P_EB_V], kap)                                             # (42)
-        phi_s = clip(phi_0, pc[P_PHI_MIN], pc[P_PHI_MAX])
     vals = (gamma_d, alpha_d, q_d, de_0, phi_0, F_hat_V, F_hat_gamma, F_hat_q, e_h, e_gamma,
             e_alpha, e_q, e_V, zb_h, zb_gamma, zb_alpha, zb_q, zb_V, G_e, gamma_ref, sig)
     for i in range(N_OUT):
@@ -551,7 +557,7 @@ class RobustController(ControllerBlock):
             "notch_zeta_num": nt.zeta_num, "notch_zeta_den": nt.zeta_den,
             "gov_on": float(gv.enabled), "gov_omega": gv.omega, "gov_zeta": gv.zeta,
             "hdot_max": gv.hdot_max, "hddot_max": gv.hddot_max, "gov_tau": gv.rate_tau,
-            "phi_margin": gv.phi_margin,
+            "phi_margin": gv.phi_margin, "catch_h": gv.catch_up_h, "catch_V": gv.catch_up_V,
             "phi_min": envelope.phi_act_min, "phi_max": envelope.phi_act_max,
             "de_min": de_lo, "de_max": de_hi,
         }

@@ -242,21 +242,24 @@ def compensation_derivative(k, xi, g, x_c, x_c0, xi_next):
 
 
 @njit(cache=True, error_model="numpy")
-def governor_axis(x, v, x_r, v_r, a_r, omega, zeta, a_lo, a_hi, v_lo, v_hi, tau):
+def governor_axis(x, v, x_r, v_r, a_r, omega, zeta, a_lo, a_hi, v_lo, v_hi, tau, catch_max):
     """One axis of the reference governor, equation (R6).
 
-    a = a_r + omega^2 (x_r - x) + 2 zeta omega (v_r - v), then bounded so that the rate v
-    approaches its bounds [v_lo, v_hi] with time constant ``tau`` at most, then clipped to
-    [a_lo, a_hi]. When no bound is active and (x, v) start on the reference, x follows x_r
-    exactly.
+    a = a_r + S_C(omega^2 (x_r - x) + 2 zeta omega (v_r - v)): the reference's acceleration plus a
+    catch-up term clipped to [-catch_max, catch_max], then bounded so that the rate v approaches
+    its bounds [v_lo, v_hi] with time constant ``tau`` at most, then clipped to [a_lo, a_hi]. When
+    no bound is active and (x, v) start on the reference, x follows x_r exactly; a governed
+    reference catches up gently instead of switching between the acceleration bounds.
 
     Returns
     -------
     (x', v', a, active)
         ``active`` is 1.0 while a bound changes the acceleration.
     """
-    a0 = a_r + omega * omega * (x_r - x) + 2.0 * zeta * omega * (v_r - v)
-    a = min(a0, (v_hi - v) / tau)
+    c = omega * omega * (x_r - x) + 2.0 * zeta * omega * (v_r - v)
+    a0 = a_r + c
+    a = a_r + min(max(c, -catch_max), catch_max)
+    a = min(a, (v_hi - v) / tau)
     a = max(a, (v_lo - v) / tau)
     a = min(max(a, a_lo), a_hi)
     return v, a, a, 1.0 if a != a0 else 0.0

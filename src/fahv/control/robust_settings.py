@@ -249,9 +249,11 @@ class Governor:
     omega: float = 0.15        # rad/s; catch-up after a bound released, 5 x the 0.03 prefilter
     zeta: float = 1.0          # no overshoot when catching up
     hdot_max: float = 600.0    # ft/s; climb/descent rate (~4.4 deg of flight path at 7800 ft/s)
-    hddot_max: float = 36.0    # ft/s^2; the 0.06 rad/s prefilters (35.9) pass; more loses +-30 %
+    hddot_max: float = 33.0    # ft/s^2; ~1 g: more loses the +-30 % cases at 0.1 rad/s prefilters
     rate_tau: float = 2.0      # s; how softly a rate bound is approached
     phi_margin: float = 0.03   # fuel-ratio headroom for the velocity feedback
+    catch_up_h: float = 6.0    # ft/s^2; catch-up acceleration of a lagging h_g (0.2 g)
+    catch_up_V: float = 5.0    # ft/s^2; catch-up acceleration of a lagging V_g
 
     def __post_init__(self) -> None:
         _check_fields("governor", self)
@@ -268,7 +270,9 @@ class RobustSettings(TomlConfig):
     quasi_static_bending : bool
         Nominal eta-terms at the quasi-static deflection in the known model (as ``default``).
     fixed_point_passes : int
-        Joint solution of the elevator and fuel laws (drag of the elevator, moment of thrust).
+        Passes of the elevator and fuel laws (the thrust terms are at the fuel flow of the
+        predictor, the drag at the new elevator: one pass is exact unless the quasi-static
+        bending depends on the elevator).
     gains, observer, adaptation, fuzzy, filters, protection, notch, governor
         See the section classes.
     """
@@ -276,7 +280,7 @@ class RobustSettings(TomlConfig):
     name: str = "robust"
     description: str = ""
     quasi_static_bending: bool = True
-    fixed_point_passes: int = 3
+    fixed_point_passes: int = 2
     gains: RobustGains = field(default_factory=RobustGains)
     observer: RobustObserver = field(default_factory=RobustObserver)
     adaptation: RobustAdaptation = field(default_factory=RobustAdaptation)
