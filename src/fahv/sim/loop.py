@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import re
 import types
 from functools import lru_cache
 from pathlib import Path
@@ -470,11 +471,25 @@ def _rebind(fn, tag: str, **names):
 
 @lru_cache(maxsize=1)
 def _package_fingerprint() -> str:
-    """Hash of the package's source files: numba's cache does not see changes in callees."""
+    """Hash of the sources compiled code can see: numba's cache does not see changes in callees.
+
+    These are the modules that define compiled functions and the package modules they import from
+    (whose constants compiled code freezes); a change elsewhere (the command line, plots, results)
+    keeps the cached loops.
+    """
     root = Path(__file__).resolve().parent.parent
+    sources = {p: p.read_text(encoding="utf-8") for p in root.rglob("*.py")}
+    seen = set()
+    for p, text in sources.items():
+        if "njit" not in text:
+            continue
+        seen.add(p)
+        for mod in re.findall(r"^\s*from fahv\.([\w.]+) import", text, flags=re.M):
+            base = root.joinpath(*mod.split("."))
+            seen.update(q for q in (base.with_suffix(".py"), base / "__init__.py") if q in sources)
     h = hashlib.sha1()
-    for p in sorted(root.rglob("*.py")):
-        h.update(p.read_bytes())
+    for p in sorted(seen):
+        h.update(str(p.relative_to(root)).encode() + sources[p].encode())
     return h.hexdigest()[:10]
 
 
