@@ -2,9 +2,9 @@
 
 The paper's values (section VII of the paper) are the defaults; every value the paper leaves open
 is a named field here with its unit and the reason for its value in its comment (the same table is
-in docs/controller.md, "Every setting"). Settings are frozen dataclasses loadable from TOML; four
-presets ship as data files (``default``, ``full-scaled``, ``paper`` and the baseline
-``nominal-backstepping``).
+in docs/controller.md, "Every setting"). Settings are frozen dataclasses loadable from TOML; five
+presets ship as data files (``default``, ``full-scaled``, ``paper`` and the baselines
+``nominal-backstepping`` and ``type1``, docs/compare.md).
 """
 
 from __future__ import annotations
@@ -25,8 +25,9 @@ __all__ = [
 
 MODES = ("full", "residual")
 TYPE_REDUCTION_METHODS = ("exact", "km", "ekm", "eiasc", "nie-tan", "wu-mendel")
-PRESETS = ("default", "full-scaled", "paper", "nominal-backstepping")
-#: The presets that implement the paper; ``nominal-backstepping`` is our baseline (adaptation off).
+PRESETS = ("default", "full-scaled", "paper", "nominal-backstepping", "type1")
+#: The presets that implement the paper; ``nominal-backstepping`` (adaptation off) and ``type1``
+#: (the default preset with type-1 sets, ``fuzzy.sigma_ratio = 1``) are our baselines.
 PAPER_PRESETS = PRESETS[:3]
 CHANNELS = ("V", "gamma", "alpha", "q")
 #: Largest feedback gain and robust bound accepted (the paper's largest gain is k_q = 40 1/s).
@@ -231,12 +232,13 @@ class ControllerSettings(TomlConfig):
 
 
 def controller_preset(name: str) -> ControllerSettings:
-    """One of the shipped presets: ``default``, ``full-scaled``, ``paper`` or the baseline
-    ``nominal-backstepping`` (the default preset with the fuzzy adaptation off).
+    """One of the shipped presets: ``default``, ``full-scaled``, ``paper`` or the baselines
+    ``nominal-backstepping`` (the default preset with the fuzzy adaptation off) and ``type1`` (the
+    default preset with type-1 fuzzy sets: ``fuzzy.sigma_ratio = 1``, docs/compare.md).
 
     Parameters
     ----------
-    name : {"default", "full-scaled", "paper", "nominal-backstepping"}
+    name : {"default", "full-scaled", "paper", "nominal-backstepping", "type1"}
         The preset (docs/controller.md, "Presets").
 
     Raises
