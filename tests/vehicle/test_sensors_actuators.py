@@ -54,6 +54,24 @@ def test_sensor_bias_noise_and_quantisation():
     assert sen.finish_measurement(8000.2, ps, sen.S_V, 1, 0, 0) == 8000.25
 
 
+def test_angle_channels_measure_alpha_and_gamma_in_degrees_at_the_edge():
+    from fahv.sim.profiles import AngleSensor, Sensors
+
+    x = np.zeros(11)
+    x[0], x[2], x[3] = 7846.4, 0.01, 0.0315
+    truth = np.zeros(sen.N_SENSORS)
+    sen.true_signals(x, truth)
+    assert (truth[sen.S_ALPHA], truth[sen.S_GAMMA]) == (x[3], x[2])
+    ps = Sensors().parameter_array(0.005)
+    assert sen.finish_measurement(truth[sen.S_ALPHA], ps, sen.S_ALPHA, 1, 0, 0) == x[3]
+    ps = Sensors(alpha=AngleSensor(bias_deg=0.5),
+                 gamma=AngleSensor(sigma_deg=0.1)).parameter_array(0.005)
+    a = sen.finish_measurement(truth[sen.S_ALPHA], ps, sen.S_ALPHA, 1, 0, 0)
+    assert a == pytest.approx(x[3] + math.radians(0.5), abs=1e-15)
+    g = np.array([sen.finish_measurement(x[2], ps, sen.S_GAMMA, 1, 0, k) for k in range(20000)])
+    assert np.std(g) == pytest.approx(math.radians(0.1), rel=0.03)
+
+
 def test_ideal_sensor_is_exact():
     ps = _ps()
     for v in (7846.4, -1e-9, 1.234567890123):
@@ -63,9 +81,10 @@ def test_ideal_sensor_is_exact():
 def test_sensor_lag_follows_first_order_response():
     tau, dt = 0.05, 1e-4
     ps = _ps(q=(0.0, 0.0, tau, 0.0, 0.0))
-    truth = np.array([0.0, 0.0, 1.0, 0.0])
-    x = np.zeros(4)
-    dx = np.zeros(4)
+    truth = np.zeros(sen.N_SENSORS)
+    truth[sen.S_Q] = 1.0
+    x = np.zeros(sen.N_SENSORS)
+    dx = np.zeros(sen.N_SENSORS)
     for _ in range(int(round(0.1 / dt))):   # explicit Euler at dt << tau
         sen.sensor_lag_derivatives(truth, x, ps, dx)
         x += dt * dx

@@ -7,10 +7,10 @@ The closed-loop state ``z`` is the concatenation of each block's state:
 =================  ============================================================================
 ``z[0:11]``        plant (:data:`fahv.vehicle.eom.STATE_NAMES`)
 ``z[11:14]``       actuators (:data:`fahv.vehicle.actuators.ACTUATOR_STATE_NAMES`)
-``z[14:18]``       sensor lags (:data:`fahv.vehicle.sensors.SENSOR_NAMES`)
-``z[18:19]``       gust shaping filter
-``z[19:23]``       reference prefilters (:data:`fahv.control.references.REFERENCE_STATE_NAMES`)
-``z[23:]``         the controller's own state (its ``state_names``, then e.g. adaptive weights)
+``z[14:20]``       sensor lags (:data:`fahv.vehicle.sensors.SENSOR_NAMES`)
+``z[20:21]``       gust shaping filter
+``z[21:25]``       reference prefilters (:data:`fahv.control.references.REFERENCE_STATE_NAMES`)
+``z[25:]``         the controller's own state (its ``state_names``, then e.g. adaptive weights)
 =================  ============================================================================
 
 The flight computer is either **continuous** (the controller is evaluated at every RK4 stage and
@@ -53,7 +53,7 @@ __all__ = ["compile_loop", "integrate_many", "LOOP_DIAG_NAMES", "LOOP_PARAMETER_
            "Z_PLANT", "Z_ACT", "Z_SENS", "Z_GUST", "Z_REF", "Z_CTRL", "STATUS_OK",
            "STATUS_NONFINITE", "STATUS_ENVELOPE", "GUST_NOISE_CHANNEL"]
 
-Z_PLANT, Z_ACT, Z_SENS, Z_GUST, Z_REF, Z_CTRL = 0, 11, 14, 18, 19, 23
+Z_PLANT, Z_ACT, Z_SENS, Z_GUST, Z_REF, Z_CTRL = 0, 11, 14, 20, 21, 25
 N_PLANT = 11
 
 #: Noise channel of the turbulence (the sensor channels are 0-3).
@@ -143,7 +143,7 @@ def write_loop_diag(z, r, y, phi_cmd, delta_e_cmd, phi, delta_e, w, p_truth, pa,
     """The loop's diagnostics: truth tracking errors, measurements, commands, inputs, limits."""
     diag[D_E_V] = z[0] - r[R_VD]
     diag[D_E_H] = z[1] - r[R_HD]
-    for c in range(N_SENSORS):
+    for c in range(D_Y_HDOT - D_Y_V + 1):     # V, h, q, hdot (alpha, gamma are truth already)
         diag[D_Y_V + c] = y[c]
     diag[D_PHI_CMD] = phi_cmd
     diag[D_DELTA_E_CMD] = delta_e_cmd

@@ -2,7 +2,8 @@
 
 A profile is data (``data/profiles/ideal.toml``, ``data/profiles/realistic.toml`` or a user's file):
 
-- ``sensors``: per measured signal (V, h, q, and an inertial vertical velocity hdot) white noise,
+- ``sensors``: per measured signal (V, h, q, an inertial vertical velocity hdot, and alpha and
+  gamma for state-feedback designs) white noise,
   constant bias, first-order lag, transport delay and quantisation (:mod:`fahv.vehicle.sensors`);
 - ``flight_computer``: ``continuous`` (the controller integrated with the plant, the paper's
   setting) or ``sampled`` at ``rate`` Hz with zero-order hold and an optional one-sample
@@ -33,7 +34,7 @@ from fahv.vehicle.actuators import ACTUATOR_PARAMETER_NAMES, N_ACTUATOR_PARAMETE
 from fahv.vehicle.disturbances import GUST_KINDS, GUST_PARAMETER_NAMES, N_GUST_PARAMETERS
 from fahv.vehicle.sensors import N_SENSOR_PARAMETERS, N_SENSORS, SENSOR_NAMES
 
-__all__ = ["SensorChannel", "RateGyro", "Sensors", "FlightComputer", "Elevator", "FuelFlow",
+__all__ = ["SensorChannel", "DegreeChannel", "RateGyro", "AngleSensor", "Sensors", "FlightComputer", "Elevator", "FuelFlow",
            "Actuators", "Gust", "Atmosphere", "RealismProfile", "PROFILES", "load_profile",
            "profile_preset", "merge_overrides"]
 
@@ -78,21 +79,21 @@ class SensorChannel:
 
 
 @dataclass(frozen=True)
-class RateGyro:
-    """The pitch-rate channel, in deg/s at the edge (rad/s inside).
+class DegreeChannel:
+    """A measured angle or angular rate, in degrees (deg/s for a rate) at the edge, rad inside.
 
     Attributes
     ----------
     sigma_deg : float
-        White-noise standard deviation per sample, deg/s.
+        White-noise standard deviation per sample, deg (deg/s).
     bias_deg : float
-        Constant bias, deg/s.
+        Constant bias, deg (deg/s).
     tau : float
         First-order lag, s.
     delay : float
         Transport delay, s.
     quantum_deg : float
-        Quantisation step, deg/s.
+        Quantisation step, deg (deg/s).
     """
 
     sigma_deg: float = 0.0
@@ -101,27 +102,55 @@ class RateGyro:
     delay: float = 0.0
     quantum_deg: float = 0.0
 
+    _where = "sensors"
+    _unit = "deg"
+
     def __post_init__(self) -> None:
-        check_fields(self, "sensors.q")
-        for name, hi, unit in (("sigma_deg", 1e3, "deg/s"), ("tau", 100.0, "s"),
-                               ("delay", 10.0, "s"), ("quantum_deg", 1e3, "deg/s")):
-            check_range(f"sensors.q.{name}", getattr(self, name), 0.0, hi, unit=unit)
-        check_range("sensors.q.bias_deg", self.bias_deg, -1e3, 1e3, unit="deg/s")
+        check_fields(self, self._where)
+        for name, hi, unit in (("sigma_deg", 1e3, self._unit), ("tau", 100.0, "s"),
+                               ("delay", 10.0, "s"), ("quantum_deg", 1e3, self._unit)):
+            check_range(f"{self._where}.{name}", getattr(self, name), 0.0, hi, unit=unit)
+        check_range(f"{self._where}.bias_deg", self.bias_deg, -1e3, 1e3, unit=self._unit)
 
     def row(self, scale: float = 1.0) -> tuple[float, float, float, float, float]:
-        """(sigma, bias, tau, delay, quantum) in rad/s."""
+        """(sigma, bias, tau, delay, quantum) in rad (rad/s)."""
         return (self.sigma_deg * DEG, self.bias_deg * DEG, self.tau, self.delay,
                 self.quantum_deg * DEG)
 
 
 @dataclass(frozen=True)
+class RateGyro(DegreeChannel):
+    """The pitch-rate channel, in deg/s at the edge (rad/s inside); fields as
+    :class:`DegreeChannel`."""
+
+    _where = "sensors.q"
+    _unit = "deg/s"
+
+
+@dataclass(frozen=True)
+class AngleSensor(DegreeChannel):
+    """A measured flow or flight-path angle (``alpha``, ``gamma``), in deg at the edge (rad
+    inside); fields as :class:`DegreeChannel`. Only state-feedback designs read these channels."""
+
+    _where = "sensors.angle"
+    _unit = "deg"
+
+
+@dataclass(frozen=True)
 class Sensors:
-    """The four sensor channels (``hdot`` is an inertial vertical velocity a controller may use)."""
+    """The sensor channels, in the order of :data:`fahv.vehicle.sensors.SENSOR_NAMES`.
+
+    ``hdot`` is an inertial vertical velocity a controller may use; ``alpha`` and ``gamma`` (an
+    air-data angle of attack and an inertial flight-path angle) are read only by state-feedback
+    designs, which the output-feedback controllers never do.
+    """
 
     V: SensorChannel = field(default_factory=SensorChannel)
     h: SensorChannel = field(default_factory=SensorChannel)
     q: RateGyro = field(default_factory=RateGyro)
     hdot: SensorChannel = field(default_factory=SensorChannel)
+    alpha: AngleSensor = field(default_factory=AngleSensor)
+    gamma: AngleSensor = field(default_factory=AngleSensor)
 
     def __post_init__(self) -> None:
         check_fields(self, "sensors")

@@ -1,4 +1,5 @@
-"""Sensor block: what the flight computer measures of V, h, q and the inertial vertical velocity.
+"""Sensor block: what the flight computer measures of V, h, q, the inertial vertical velocity and
+(for state-feedback designs only) alpha and gamma.
 
 Each channel turns its true signal into a measurement by, in this order: a first-order lag
 (time constant ``tau``), a transport delay (``delay``), a constant bias, white noise of standard
@@ -19,13 +20,14 @@ from numba import njit
 
 from fahv.noise import counter_normal
 
-__all__ = ["SENSOR_NAMES", "N_SENSORS", "SENSOR_PARAMETER_NAMES", "true_signals",
+__all__ = ["SENSOR_NAMES", "N_SENSORS", "S_V", "S_H", "S_Q", "S_HDOT", "S_ALPHA", "S_GAMMA", "SENSOR_PARAMETER_NAMES", "true_signals",
            "sensor_lag_derivatives", "lagged_signals", "finish_measurement"]
 
-#: Measured signals, in channel order (units ft/s, ft, rad/s, ft/s).
-SENSOR_NAMES = ("V", "h", "q", "hdot")
-S_V, S_H, S_Q, S_HDOT = 0, 1, 2, 3
-N_SENSORS = 4
+#: Measured signals, in channel order (units ft/s, ft, rad/s, ft/s, rad, rad). ``alpha`` and
+#: ``gamma`` serve state-feedback designs only; output-feedback controllers read V, h, q (and hdot).
+SENSOR_NAMES = ("V", "h", "q", "hdot", "alpha", "gamma")
+S_V, S_H, S_Q, S_HDOT, S_ALPHA, S_GAMMA = 0, 1, 2, 3, 4, 5
+N_SENSORS = 6
 
 #: Per-channel parameters (rows of the sensor parameter array, one row per channel).
 SENSOR_PARAMETER_NAMES = ("sigma", "bias", "tau", "delay_steps", "quantum")
@@ -35,11 +37,14 @@ N_SENSOR_PARAMETERS = 5
 
 @njit(cache=True)
 def true_signals(x, out):
-    """True values of the measured signals from the plant state: V, h, q and hdot = V sin(gamma)."""
+    """True values of the measured signals from the plant state: V, h, q, hdot = V sin(gamma),
+    alpha and gamma."""
     out[S_V] = x[0]
     out[S_H] = x[1]
     out[S_Q] = x[4]
     out[S_HDOT] = x[0] * math.sin(x[2])
+    out[S_ALPHA] = x[3]
+    out[S_GAMMA] = x[2]
 
 
 @njit(cache=True)
