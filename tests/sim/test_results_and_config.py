@@ -133,9 +133,12 @@ def test_controller_validation_messages(tmp_path, text, message):
 
 
 def test_unknown_preset_message():
-    with pytest.raises(ConfigError, match=r"neither a preset \['default', 'full-scaled', 'paper', "
-                                          r"'nominal-backstepping'\]"):
+    from fahv.control.settings import PRESETS
+
+    with pytest.raises(ConfigError, match=r"'fastest' is neither a preset \[") as err:
         load_controller("fastest")
+    for name in PRESETS:            # the message lists every allowed preset
+        assert repr(name) in str(err.value)
 
 
 def test_random30_reports_net_direct_lift():
