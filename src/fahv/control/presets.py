@@ -1,9 +1,11 @@
 """Named controllers: the shipped presets of every controller block, by name.
 
 The presets of the paper's controller (``default``, ``full-scaled``, ``paper``,
-``nominal-backstepping``) are settings files of :class:`fahv.control.settings.ControllerSettings`;
-other controller blocks register a factory here under their own names, so that ``--controller NAME``
-and ``simulate(controller=NAME)`` find them.
+``nominal-backstepping``, ``type1``) are settings files of
+:class:`fahv.control.settings.ControllerSettings`; other controller blocks register a factory here
+under their own names, so that ``--controller NAME`` and ``simulate(controller=NAME)`` find them:
+``robust`` (:mod:`fahv.control.robust`), ``state-feedback`` (:mod:`fahv.control.state_feedback`)
+and ``lqr-scheduled`` (:mod:`fahv.control.lqr`).
 """
 
 from __future__ import annotations
@@ -35,5 +37,7 @@ def block_preset_names() -> tuple[str, ...]:
 
 def _load_builtin() -> None:
     """Import the modules that register the shipped block presets: ``robust``
-    (:mod:`fahv.control.robust`, ours)."""
+    (:mod:`fahv.control.robust`), ``state-feedback`` (:mod:`fahv.control.state_feedback`) and
+    ``lqr-scheduled`` (:mod:`fahv.control.lqr`), all ours."""
+    import fahv.control.lqr  # noqa: F401  (registers "lqr-scheduled")
     import fahv.control.robust  # noqa: F401  (registers "robust")
