@@ -41,3 +41,4 @@ def _load_builtin() -> None:
     ``lqr-scheduled`` (:mod:`fahv.control.lqr`), all ours."""
     import fahv.control.lqr  # noqa: F401  (registers "lqr-scheduled")
     import fahv.control.robust  # noqa: F401  (registers "robust")
+    import fahv.control.state_feedback  # noqa: F401  (registers "state-feedback")
