@@ -5,11 +5,12 @@ or scipy.
 """
 
 __version__ = "0.1.0"
-__all__ = ["VehicleParameters", "default_parameters", "load_parameters", "__version__"]
+__all__ = ["VehicleParameters", "default_parameters", "load_parameters", "load_run", "__version__"]
 
 _LAZY = {"VehicleParameters": "fahv.vehicle.parameters",
          "default_parameters": "fahv.vehicle.parameters",
-         "load_parameters": "fahv.vehicle.parameters"}
+         "load_parameters": "fahv.vehicle.parameters",
+         "load_run": "fahv.sim.run"}
 
 
 def __getattr__(name):

@@ -300,29 +300,47 @@ def simulate(
     out: Optional[Path] = typer.Option(None, "--out", help="Save results into this folder."),
     fmt: list[str] = typer.Option(["parquet"], "--format", help=_FORMATS_HELP),
     profile: Optional[str] = typer.Option(None, "--profile", help=_PROFILE_HELP),
+    from_run: Optional[Path] = typer.Option(
+        None, "--from", help="Re-run a saved run from its run.json (or its folder), bit-identically; "
+                             "reports any signal that differs from the saved files."),
+    weights: bool = typer.Option(False, "--weights",
+                                 help="Also store the adaptive weights theta_V[i], ... (many signals)."),
 ) -> None:
     """Run one closed-loop simulation and print its measures and requirement results."""
     from rich.table import Table
 
     from fahv.sim.requirements import check_requirements
     from fahv.sim.results import check_formats, check_output_folder, metric_unit
-    from fahv.sim.run import prepare, run_prepared
+    from fahv.sim.run import load_run, prepare, run_prepared
     from fahv.sim.scenario import load_scenario
     from fahv.vehicle.parameters import load_parameters
 
+    saved = None
     with _user_errors():
         try:
             check_formats(fmt)
         except ValueError as exc:
             raise _option("--format", exc) from None
-        sc = _scenario_with(load_scenario(scenario), uncertainty=uncertainty, seed=seed,
-                            duration=duration)
-        vehicle = load_parameters(params) if params else None
-        run = prepare(vehicle, controller, sc, profile=profile)
+        if from_run is not None:
+            given = [o for o, v in (("--controller", controller != "default"),
+                                    ("--scenario", scenario != "paper"), ("--params", params),
+                                    ("--uncertainty", uncertainty), ("--seed", seed),
+                                    ("--duration", duration), ("--profile", profile)) if v]
+            if given:
+                raise _option("--from", f"re-runs the saved run as recorded; drop {given}")
+            saved = load_run(from_run)
+            run = saved.prepare(record_weights=True if weights else None)
+            sc = run.scenario
+        else:
+            sc = _scenario_with(load_scenario(scenario), uncertainty=uncertainty, seed=seed,
+                                duration=duration)
+            vehicle = load_parameters(params) if params else None
+            run = prepare(vehicle, controller, sc, profile=profile, record_weights=weights)
         if out is not None:
             check_output_folder(out, what="--out")
         _announce_compile([run.controller])
         r = run_prepared(run)
+        differs = saved.differences(r) if saved is not None else []   # before --out overwrites
         written = r.save(out, formats=fmt) if out else {}
 
     table = Table(title=f"{r.config['controller']['name']} / {sc.uncertainty} / profile "
@@ -344,6 +362,14 @@ def simulate(
         _err.print(f"run stopped: {r.message}", markup=False, highlight=False, soft_wrap=True)
     for kind, p in written.items():
         _out.print(f"wrote {p}", markup=False, highlight=False)
+    if saved is not None:
+        if differs:
+            _err.print(f"the re-run differs from {saved.path}: " + "; ".join(differs[:5])
+                       + (f" and {len(differs) - 5} more" if len(differs) > 5 else ""),
+                       markup=False, highlight=False, soft_wrap=True)
+            raise typer.Exit(code=EXIT_LOST)
+        _out.print(f"bit-identical to the saved run {saved.path} (every saved signal and "
+                   "measure)", markup=False, highlight=False)
     if not r.completed:
         raise typer.Exit(code=EXIT_LOST)
 

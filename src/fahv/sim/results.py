@@ -19,6 +19,7 @@ import hashlib
 import json
 import math
 import os
+import re
 import tempfile
 import threading
 import time
@@ -79,6 +80,7 @@ SIGNAL_UNITS: dict[str, str] = {
 _DERIVATIVE = {"ft": "ft/s", "ft/s": "ft/s^2", "rad": "rad/s", "rad/s": "rad/s^2", "1": "1/s",
                "modal": "modal/s"}
 _FLAG_PREFIXES = ("sat_", "rate_limit_")
+_WEIGHT = re.compile(r"theta_(\w+?)\[(\d+)\]")
 _AFFIXES = ("e_", "y_", "_d", "_c", "_hat", "_f", "_g", "_error", "_est", "_cmd", "_act", "_qs",
             "_ref", "_0", "_fb")
 
@@ -87,6 +89,7 @@ def signal_unit(name: str) -> str:
     """The unit of a signal, from :data:`SIGNAL_UNITS` or the pattern of its name.
 
     Patterns: ``sat_*`` and ``rate_limit_*`` flags and ``theta_norm_*`` weight norms are ``1``;
+    an adaptive weight ``theta_X[i]`` has the unit of the derivative of ``X`` (like ``fuzzy_X``);
     ``F_hat_X`` and ``fuzzy_X`` (estimates of the unknown part of ``Xdot``) have the unit of the
     derivative of ``X``; ``Xdot`` that of the derivative of ``X``; ``e_X``, ``y_X``, ``X_d``,
     ``X_c``, ``X_hat``, ``X_f``, ``X_g``, ``X_error``, ``X_est``, ``X_cmd``, ``X_act``, ``X_qs``,
@@ -106,6 +109,9 @@ def signal_unit(name: str) -> str:
         return SIGNAL_UNITS[name]
     if name.startswith(_FLAG_PREFIXES) or name.startswith("theta_norm_"):
         return "1"
+    w = _WEIGHT.fullmatch(name)
+    if w:     # fuzzy_X = theta_X^T xi with dimensionless basis functions xi
+        return _DERIVATIVE.get(signal_unit(w.group(1)), "")
     for prefix in ("F_hat_", "fuzzy_"):
         if name.startswith(prefix):
             return _DERIVATIVE.get(signal_unit(name[len(prefix):]), "")
@@ -785,6 +791,21 @@ class SimulationResult:
         """The unit of ``t`` and of every signal (:func:`signal_unit`; ``""`` when unknown)."""
         return {name: signal_unit(name) for name in ("t", *self.columns)}
 
+    def weights(self) -> dict[str, np.ndarray]:
+        """The recorded adaptive weights as one labelled 2-D array per group.
+
+        Present when the run was made with ``record_weights=True`` (``fahv simulate
+        --weights``): signals ``theta_<group>[i]``.
+
+        Returns
+        -------
+        dict
+            Group name (``"V"``, ``"gamma"``, ``"alpha"``, ``"q"`` for the paper's controller)
+            -> array (n samples, M weights), column ``i`` the signal ``theta_<group>[i]``; empty
+            when no weights were recorded.
+        """
+        return {g: self.states[:, idx] for g, idx in _weight_groups(self.state_columns).items()}
+
     def __repr__(self) -> str:
         ctrl = self.config.get("controller", {}).get("name", "?")
         prof = self.config.get("profile", {}).get("name", "?")
@@ -935,8 +956,17 @@ class SimulationResult:
     def _mat_struct(self, df, summary: dict) -> dict:
         """One struct: column vectors per signal, ``units``, ``metrics``, ``versions`` and the
         configuration as a JSON string (its keys are not all MATLAB field names)."""
-        s: dict[str, Any] = {k: df[k].to_numpy().reshape(-1, 1) for k in df.columns}
-        s["units"] = {k: v for k, v in summary["units"].items()}
+        # weights theta_X[i] (not MATLAB field names) become one matrix theta_X, a column per i
+        groups = _weight_groups(list(df.columns))
+        grouped = {c for idx in groups.values() for c in np.asarray(df.columns)[idx]}
+        s: dict[str, Any] = {k: df[k].to_numpy().reshape(-1, 1) for k in df.columns
+                             if k not in grouped}
+        units = {k: v for k, v in summary["units"].items() if k not in grouped}
+        for g, idx in groups.items():
+            cols = list(np.asarray(df.columns)[idx])
+            s[f"theta_{g}"] = df[cols].to_numpy()
+            units[f"theta_{g}"] = summary["units"].get(cols[0], "")
+        s["units"] = units
         s["metrics"] = {k: (int(v) if isinstance(v, bool) else (math.nan if v is None else v))
                         for k, v in summary["metrics"].items()}
         s["status"] = self.status
@@ -945,6 +975,16 @@ class SimulationResult:
         s["vehicle_values_sha256"] = summary["vehicle_values_sha256"] or ""
         s["config_json"] = json.dumps(summary["config"])
         return s
+
+
+def _weight_groups(columns: Sequence[str]) -> dict[str, np.ndarray]:
+    """Group -> column indices of the signals ``theta_<group>[i]``, ordered by ``i``."""
+    found: dict[str, list[tuple[int, int]]] = {}
+    for j, c in enumerate(columns):
+        w = _WEIGHT.fullmatch(str(c))
+        if w:
+            found.setdefault(w.group(1), []).append((int(w.group(2)), j))
+    return {g: np.array([j for _, j in sorted(v)], dtype=int) for g, v in found.items()}
 
 
 def _write_parquet(df, path: str, summary: dict) -> None:
@@ -1039,21 +1079,26 @@ def run_config(run) -> dict:
                     "provenance": dict(run.vehicle.provenance), "values": run.vehicle.as_dict()},
         "truth": {"perturbation": {k: (list(v) if isinstance(v, tuple) else v)
                                    for k, v in run.truth.perturbation.items()},
-                  "net_direct_lift_CL_de_plus_k_ec_CL_dc": net_direct_lift(run.truth)},
+                  "net_direct_lift_CL_de_plus_k_ec_CL_dc": net_direct_lift(run.truth),
+                  "name": run.truth.name, "values": run.truth.as_dict(),
+                  "values_sha256": vehicle_values_sha256(run.truth.as_dict())},
         "controller": run.controller.describe(),
+        "controller_class": f"{type(run.controller).__module__}.{type(run.controller).__qualname__}",
         "scenario": to_mapping(run.scenario),
         "profile": to_mapping(run.profile),
-        "requirements": {"name": run.requirements.name, "source": run.requirements.source},
+        "requirements": to_mapping(run.requirements),
         "envelope": to_mapping(run.envelope),
         "noise_key": [int(k) for k in run.key],
+        "initial_offset": dict(getattr(run, "initial_offset", {}) or {}),
+        "initial_plant_state": [float(v) for v in run.z0[:lp.N_PLANT]],
+        "record_weights": bool(getattr(run, "record_weights", False)),
         "substitute_data_note": ("canard and flexible-coupling coefficients of the default set are "
                                  "SUBSTITUTES (docs/provenance.md), not the published values"),
     }
     sizes = getattr(run.controller, "theta_sizes", None)
-    if sizes is not None:
-        from fahv.control.fuzzy_backstepping import C_THETA
-
-        o = lp.Z_CTRL + C_THETA
+    stored = run.controller.stored_states
+    if sizes is not None and stored is not None:
+        o = lp.Z_CTRL + stored    # the weights follow the stored controller states
         cfg["theta0"] = [run.z0[o + sum(sizes[:k]):o + sum(sizes[:k + 1])].tolist()
-                         for k in range(4)]
+                         for k in range(len(sizes))]
     return cfg

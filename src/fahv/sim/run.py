@@ -39,7 +39,13 @@ from fahv.vehicle.trim import TrimError, trim_level
 from fahv.vehicle.uncertainty import apply_perturbation, uncertainty_case
 
 __all__ = ["simulate", "prepare", "run_prepared", "PreparedRun", "truth_parameters",
-           "resolve_inputs", "as_controller_block", "closed_loop_state_names"]
+           "resolve_inputs", "as_controller_block", "closed_loop_state_names", "weight_names",
+           "WEIGHT_GROUPS", "load_run", "SavedRun", "RunRecordWarning", "VERSION_KEYS"]
+
+#: Names of the groups of adaptive weights of the shipped controller blocks, in the order of
+#: their ``theta_sizes`` (a block of its own may declare ``weight_groups``).
+WEIGHT_GROUPS = {"FuzzyBacksteppingController": ("V", "gamma", "alpha", "q"),
+                 "RobustController": ("V", "gamma", "q")}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -66,6 +72,10 @@ class PreparedRun:
         Closed-loop state indices stored in the time histories.
     state_columns, diag_columns : tuple of str
         Names of the stored states and of the loop + controller diagnostics.
+    initial_offset : dict
+        The offsets added to the scenario's initial plant state (state name -> offset).
+    record_weights : bool
+        Whether the adaptive weights are among the stored states (:func:`weight_names`).
     """
 
     z0: np.ndarray
@@ -85,6 +95,8 @@ class PreparedRun:
     state_sel: np.ndarray
     state_columns: tuple
     diag_columns: tuple
+    initial_offset: dict = dataclasses.field(default_factory=dict)
+    record_weights: bool = False
 
     @property
     def all_blocks(self) -> tuple:
@@ -216,8 +228,26 @@ def _initial_measurements(x0, ps, key, max_delay) -> np.ndarray:
     return y0
 
 
-def _initial_state(scenario, initial_offset) -> np.ndarray:
-    x0 = scenario.initial_state.as_array()
+def _start_state(scenario, vehicle, p_truth) -> tuple[np.ndarray, np.ndarray | None]:
+    """The scenario's initial plant state and, for a trim start, the trim inputs ``[phi,
+    delta_e]`` (None for explicit values: the inputs come from the nominal trim at x0)."""
+    s0 = scenario.initial_state
+    if s0.trim == "off":
+        return s0.as_array(), None
+    model = vehicle if s0.trim == "vehicle" else p_truth
+    what = (f"parameter set {vehicle.name!r} ({vehicle.source})" if s0.trim == "vehicle"
+            else f"the truth model (uncertainty {scenario.uncertainty!r})")
+    try:
+        tr = trim_level(s0.V, s0.h, model)
+    except TrimError as exc:
+        raise ConfigError(
+            f"key 'initial_state.trim' = {s0.trim!r}: no level trim of {what} at "
+            f"initial_state.V = {s0.V:g} ft/s, initial_state.h = {s0.h:g} ft: {exc}") from None
+    return tr.x.copy(), np.array([tr.phi, tr.delta_e])
+
+
+def _initial_state(scenario, initial_offset, x0=None) -> np.ndarray:
+    x0 = scenario.initial_state.as_array() if x0 is None else np.array(x0, dtype=float)
     if initial_offset is None:
         return x0
     if not isinstance(initial_offset, Mapping):
@@ -301,12 +331,14 @@ def prepare(vehicle: VehicleParameters | str | None = None,
             initial_offset: Mapping[str, float] | None = None,
             theta0: tuple[np.ndarray, ...] | None = None,
             requirements: Requirements | None = None, noise_key: tuple[int, int] | None = None,
-            check_step: bool = True) -> PreparedRun:
+            check_step: bool = True, record_weights: bool = False) -> PreparedRun:
     """Assemble the arrays of one run (used by :func:`simulate` and the batch runner).
 
     The arguments are those of :func:`simulate`; ``noise_key`` is the ``(seed, run)`` key of the
     noise (default ``(scenario.seed, 0)``) and ``check_step`` runs the step-size check.
     """
+    if not isinstance(record_weights, bool):
+        raise ConfigError(f"record_weights must be True or False, got {show(record_weights)}")
     vehicle, controller, scenario = resolve_inputs(vehicle, controller, scenario)
     for name, value, kind in (("envelope", envelope, Envelope), ("truth", truth, VehicleParameters),
                               ("requirements", requirements, Requirements)):
@@ -329,10 +361,14 @@ def prepare(vehicle: VehicleParameters | str | None = None,
     truth = truth if truth is not None else truth_parameters(vehicle, scenario)
     p_truth = truth.to_array()
     p_truth[I_RHO0] *= prof.atmosphere.density_scale
-    x0 = _initial_state(scenario, initial_offset)
+    x_start, u_trim = _start_state(scenario, vehicle, p_truth)
+    x0 = _initial_state(scenario, initial_offset, x_start)
     _check_against_envelope(x0, scenario, envelope)
-    trim = _trim(x0, vehicle, scenario)
-    u0 = np.array([trim.phi, trim.delta_e])
+    if u_trim is None:
+        trim = _trim(x0, vehicle, scenario)
+        u0 = np.array([trim.phi, trim.delta_e])
+    else:    # a trim start: offsets perturb the trimmed state, the inputs stay at the trim
+        u0 = u_trim
 
     ps = prof.sensors.parameter_array(dt)
     max_delay = prof.sensors.max_delay_steps(dt)
@@ -375,6 +411,10 @@ def prepare(vehicle: VehicleParameters | str | None = None,
     sel = np.concatenate([np.arange(lp.Z_ACT + 3), np.arange(lp.Z_REF, lp.Z_CTRL + n_stored)])
     state_columns = (tuple(STATE_NAMES) + ACTUATOR_STATE_NAMES + REFERENCE_STATE_NAMES
                      + tuple(block.state_names[:n_stored]))
+    if record_weights:
+        names = weight_names(block, arrays.x0.size - n_stored)
+        sel = np.concatenate([sel, lp.Z_CTRL + n_stored + np.arange(len(names))])
+        state_columns += names
     diag_columns = lp.LOOP_DIAG_NAMES + tuple(block.diag_names)
     scenario.check_history_size(sel.size + len(diag_columns))
     return PreparedRun(z0=z0, p_truth=p_truth, blocks=(ps, pa, pg, pr, pl), key=key,
@@ -382,7 +422,36 @@ def prepare(vehicle: VehicleParameters | str | None = None,
                        loop=lp.compile_loop(block.kernel), vehicle=vehicle, truth=truth,
                        controller=block, scenario=scenario, profile=prof, envelope=envelope,
                        requirements=requirements, state_sel=sel.astype(np.int64),
-                       state_columns=state_columns, diag_columns=diag_columns)
+                       state_columns=state_columns, diag_columns=diag_columns,
+                       initial_offset={str(k): float(v) for k, v in (initial_offset or {}).items()},
+                       record_weights=record_weights)
+
+
+def weight_names(block: ControllerBlock, n: int | None = None) -> tuple[str, ...]:
+    """Names of a controller's adaptive weights (its states after ``stored_states``).
+
+    ``theta_<group>[i]`` for the groups of :data:`WEIGHT_GROUPS` (or the block's own
+    ``weight_groups``) sized by the block's ``theta_sizes`` (set by its ``build``); for a block
+    without them, ``<name> state <i>``.
+
+    Parameters
+    ----------
+    block : ControllerBlock
+        A built controller block.
+    n : int, optional
+        How many states follow the stored ones (checked against ``theta_sizes``).
+
+    Returns
+    -------
+    tuple of str
+    """
+    sizes = getattr(block, "theta_sizes", None)
+    groups = getattr(block, "weight_groups", None) or WEIGHT_GROUPS.get(type(block).__name__)
+    if sizes is not None and (n is None or sum(sizes) == n):
+        if groups is None or len(groups) != len(sizes):
+            groups = tuple(str(k) for k in range(len(sizes)))
+        return tuple(f"theta_{g}[{i}]" for g, m in zip(groups, sizes) for i in range(m))
+    return tuple(f"{block.name} state {i}" for i in range(n or 0))
 
 
 def simulate(vehicle: VehicleParameters | str | None = None,
@@ -391,7 +460,8 @@ def simulate(vehicle: VehicleParameters | str | None = None,
              envelope: Envelope | None = None, truth: VehicleParameters | None = None,
              initial_offset: Mapping[str, float] | None = None,
              theta0: tuple[np.ndarray, ...] | None = None,
-             requirements: Requirements | None = None) -> SimulationResult:
+             requirements: Requirements | None = None,
+             record_weights: bool = False) -> SimulationResult:
     """Simulate the closed loop: the FAHV flown by a controller through sensors and actuators.
 
     Parameters
@@ -418,6 +488,11 @@ def simulate(vehicle: VehicleParameters | str | None = None,
     requirements : Requirements, optional
         Requirements the run's measures are taken for (final window, oscillation cutoff);
         default: the shipped paper-study set.
+    record_weights : bool
+        Also store the time histories of the controller's adaptive weights, as signals
+        ``theta_V[0]``, ..., ``theta_q[M3-1]`` (:func:`weight_names`; see
+        :meth:`SimulationResult.weights`). Off by default: they are 200 signals for the paper's
+        controller.
 
     Returns
     -------
@@ -434,7 +509,8 @@ def simulate(vehicle: VehicleParameters | str | None = None,
         fastest mode (the message names the mode and the limit).
     """
     run = prepare(vehicle, controller, scenario, profile=profile, envelope=envelope, truth=truth,
-                  initial_offset=initial_offset, theta0=theta0, requirements=requirements)
+                  initial_offset=initial_offset, theta0=theta0, requirements=requirements,
+                  record_weights=record_weights)
     return run_prepared(run)
 
 
@@ -608,3 +684,336 @@ def _stop_message(run, status, steps, z, out_t, out_d):
         return message, None
     z_prev = _state_at(run, n_prev)
     return message, (n_prev * dt, z_prev[:lp.N_PLANT].copy())
+
+
+# ---------------------------------------------------------------------------------------------
+# Re-running a saved run from its record (run.json)
+# ---------------------------------------------------------------------------------------------
+
+class RunRecordWarning(UserWarning):
+    """A saved run is re-run in an environment that may not reproduce it bit for bit (other
+    versions of fahv, numpy, numba, scipy, Python or another platform)."""
+
+
+#: Environment entries of ``run.json`` compared when a run is re-run.
+VERSION_KEYS = ("fahv", "numpy", "numba", "scipy", "python", "platform")
+_FUZZY_CLASS = "fahv.control.fuzzy_backstepping.FuzzyBacksteppingController"
+_ROBUST_CLASS = "fahv.control.robust.RobustController"
+
+
+def _record_path(path) -> "Path":
+    from pathlib import Path
+
+    p = Path(path)
+    if p.is_dir():
+        p = p / "run.json"
+    elif p.suffix in (".parquet", ".csv", ".mat"):
+        p = p.with_suffix(".json")
+    return p
+
+
+def _vehicle_from_record(entry: Mapping, what: str) -> VehicleParameters:
+    values = dict(entry.get("values") or {})
+    if not values:
+        raise ConfigError(f"the run record has no {what} parameter values")
+    k_ec = values.pop("k_ec", math.nan)
+    return VehicleParameters(values=values, name=str(entry.get("name", "custom")),
+                             provenance=dict(entry.get("provenance") or {}),
+                             source=str(entry.get("source", "<run record>")), k_ec=k_ec)
+
+
+def _requirements_from_record(entry: Mapping) -> Requirements:
+    from fahv.sim.requirements import Requirement, load_requirements
+
+    if "items" not in entry:     # a record written before the requirements were stored in full
+        src = entry.get("source", "")
+        return default_requirements() if src in ("", "requirements.toml") \
+            else load_requirements(src)
+    items = tuple(Requirement(**dict(d)) for d in entry["items"])
+    return Requirements(name=entry["name"], description=entry.get("description", ""),
+                        final_window=entry["final_window"],
+                        oscillation_cutoff=entry["oscillation_cutoff"], items=items,
+                        source=entry.get("source", ""))
+
+
+def _controller_from_record(cfg: Mapping, controller):
+    """The controller block of a record (and whether the stored theta0 is passed to it)."""
+    from fahv.config import from_mapping
+
+    cls = cfg.get("controller_class", "")
+    desc = dict(cfg.get("controller") or {})
+    if controller is not None:
+        return controller, cls in ("", _FUZZY_CLASS) and not isinstance(controller,
+                                                                         ControllerBlock)
+    if cls == _ROBUST_CLASS or (not cls and "robust" in str(desc.get("controller", ""))):
+        from fahv.control.robust import RobustController
+        from fahv.control.robust_settings import RobustSettings
+
+        desc.pop("controller", None)
+        return RobustController(from_mapping(RobustSettings, desc)), False
+    if cls in ("", _FUZZY_CLASS):
+        return from_mapping(ControllerSettings, desc), True
+    raise ConfigError(f"the run was flown by the controller block {cls!r}, which cannot be rebuilt "
+                      "from its record; pass the block: load_run(path, controller=block)")
+
+
+@dataclasses.dataclass(frozen=True)
+class SavedRun:
+    """A saved run read back from its record ``run.json`` (:func:`load_run`).
+
+    Attributes
+    ----------
+    path : Path
+        The record.
+    record : dict
+        Its content (status, measures, units, versions, parameter hash, configuration).
+    vehicle, truth : VehicleParameters
+        The nominal and the truth-model parameter sets.
+    controller : ControllerSettings or ControllerBlock
+        The controller (its settings for the shipped controllers).
+    scenario : Scenario
+    profile : RealismProfile
+    envelope : Envelope
+    requirements : Requirements
+    theta0 : tuple of ndarray or None
+        The initial adaptive weights of the paper's controller (None for other blocks).
+    noise_key : tuple of int
+    initial_offset : dict
+    record_weights : bool
+    """
+
+    path: Any
+    record: dict
+    vehicle: VehicleParameters
+    truth: VehicleParameters
+    controller: Any
+    scenario: Scenario
+    profile: RealismProfile
+    envelope: Envelope
+    requirements: Requirements
+    theta0: tuple | None
+    noise_key: tuple
+    initial_offset: dict
+    record_weights: bool
+
+    def prepare(self, *, record_weights: bool | None = None) -> PreparedRun:
+        """The prepared run, checked against the record (initial state, weights).
+
+        Parameters
+        ----------
+        record_weights : bool, optional
+            Override the record's choice of storing the adaptive weights (more signals; the
+            saved ones are unchanged).
+
+        Raises
+        ------
+        ConfigError
+            When the prepared run does not start where the record says (the trim or the weights
+            came out different: the re-run would not be the saved run).
+        """
+        rw = self.record_weights if record_weights is None else record_weights
+        run = prepare(self.vehicle, self.controller, self.scenario, profile=self.profile,
+                      envelope=self.envelope, truth=self.truth,
+                      initial_offset=self.initial_offset or None, theta0=self.theta0,
+                      requirements=self.requirements, noise_key=self.noise_key,
+                      record_weights=rw)
+        cfg = self.record["config"]
+        x_saved = cfg.get("initial_plant_state")
+        if x_saved is not None and not np.array_equal(np.asarray(x_saved, float),
+                                                      run.z0[:lp.N_PLANT]):
+            raise ConfigError(
+                f"{self.path}: the re-run does not start at the saved initial state "
+                f"{x_saved} (got {run.z0[:lp.N_PLANT].tolist()}): a trim start computed "
+                "differently in this environment")
+        return run
+
+    def rerun(self, *, record_weights: bool | None = None) -> SimulationResult:
+        """Simulate the run again (bit-identical to the saved one in the same environment).
+
+        Parameters
+        ----------
+        record_weights : bool, optional
+            As for :meth:`prepare`.
+
+        Returns
+        -------
+        SimulationResult
+        """
+        return run_prepared(self.prepare(record_weights=record_weights))
+
+    def time_histories(self):
+        """The saved time histories beside the record, as a DataFrame with a column ``t``.
+
+        Read from ``<stem>.parquet``, else ``<stem>.mat``, else ``<stem>.csv`` (the first that
+        exists); None when none was saved.
+
+        Returns
+        -------
+        pandas.DataFrame or None
+        """
+        import pandas as pd
+
+        stem = self.path.with_suffix("")
+        if stem.with_suffix(".parquet").is_file():
+            return pd.read_parquet(stem.with_suffix(".parquet"))
+        if stem.with_suffix(".mat").is_file():
+            from scipy.io import loadmat
+
+            from fahv.sim.results import MAT_STRUCT
+
+            s = loadmat(stem.with_suffix(".mat"), simplify_cells=True)[MAT_STRUCT]
+            cols = ["t"] + list(self.record.get("units", {}))[1:]
+            data = {}
+            for c in cols:
+                if c in s:
+                    data[c] = np.asarray(s[c], float).reshape(-1)
+                else:   # a weight theta_X[i]: column i of the matrix theta_X
+                    g, i = c[:-1].split("[")
+                    data[c] = np.asarray(s[g], float).reshape(len(s["t"]), -1)[:, int(i)]
+            return pd.DataFrame(data)
+        if stem.with_suffix(".csv").is_file():
+            # pandas >= 3 parses floats round-trip by default (and deprecates the option)
+            exact = {} if int(pd.__version__.split(".")[0]) >= 3 else \
+                {"float_precision": "round_trip"}
+            return pd.read_csv(stem.with_suffix(".csv"), **exact)
+        return None
+
+    def differences(self, result: SimulationResult) -> list[str]:
+        """What of a re-run is not bit for bit the saved run (empty: identical).
+
+        Compares every saved signal (:meth:`time_histories`, NaN equal to NaN) and every
+        measure of the record except ``wall_time``.
+
+        Parameters
+        ----------
+        result : SimulationResult
+            The re-run.
+
+        Returns
+        -------
+        list of str
+            One line per signal or measure that differs (or is missing).
+        """
+        from fahv.sim.results import jsonable
+
+        out = []
+        saved = self.time_histories()
+        if saved is not None:
+            new = result.to_dataframe().reset_index()
+            for c in saved.columns:
+                if c not in new.columns:
+                    out.append(f"signal {c}: not in the re-run")
+                    continue
+                a = saved[c].to_numpy(dtype=float)
+                b = new[c].to_numpy(dtype=float)
+                if a.shape != b.shape:
+                    out.append(f"signal {c}: {a.size} samples saved, {b.size} re-run")
+                    continue
+                same = (a.view(np.int64) == b.view(np.int64)) | (np.isnan(a) & np.isnan(b))
+                if not same.all():
+                    k = int(np.flatnonzero(~same)[0])
+                    out.append(f"signal {c}: differs from t = {new['t'].iloc[k]:g} s "
+                               f"({a[k]!r} saved, {b[k]!r} re-run)")
+        old_m = self.record.get("metrics", {})
+        new_m = jsonable(result.metrics)
+        for k, v in old_m.items():
+            if k != "wall_time" and new_m.get(k) != v:
+                out.append(f"measure {k}: {v!r} saved, {new_m.get(k)!r} re-run")
+        return out
+
+
+def load_run(path, *, controller: ControllerBlock | None = None,
+             strict: bool = False) -> SavedRun:
+    """Read a saved run (its ``run.json``) to re-run it bit-identically.
+
+    >>> saved = load_run("out/run.json")          # or the folder, or out/run.parquet
+    >>> r = saved.rerun()                         # the same run, simulated again
+    >>> saved.differences(r)                      # [] : every saved signal and measure equal
+    []
+
+    Parameters
+    ----------
+    path : str or Path
+        The record, the folder holding ``run.json``, or a time-history file beside it.
+    controller : ControllerBlock, optional
+        The block that flew the run, when it is neither the paper's controller nor a shipped
+        block (those are rebuilt from the record).
+    strict : bool
+        Refuse (rather than warn about) a record written by other versions or another platform.
+
+    Returns
+    -------
+    SavedRun
+
+    Raises
+    ------
+    ConfigError
+        When the file is missing or not a run record, when the vehicle or truth parameter
+        values do not match their SHA-256 in the record (edited or corrupt), or (``strict``)
+        when the versions differ.
+
+    Warns
+    -----
+    RunRecordWarning
+        When the record's versions (fahv, numpy, numba, scipy, Python, platform) differ from
+        this environment: the re-run may then differ in the last bits.
+    """
+    import json
+    import warnings
+
+    from fahv.config import from_mapping
+    from fahv.sim.profiles import RealismProfile
+    from fahv.sim.results import environment_versions, vehicle_values_sha256
+
+    p = _record_path(path)
+    try:
+        record = json.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"run record not found: {p}") from None
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise ConfigError(f"{p}: not a readable run record ({exc})") from None
+    if not isinstance(record, dict) or not isinstance(record.get("config"), dict) \
+            or "scenario" not in record["config"]:
+        raise ConfigError(f"{p}: not a run record of fahv (no 'config' with a scenario); "
+                          "give the run.json a saved run wrote")
+    cfg = record["config"]
+    vehicle = _vehicle_from_record(cfg.get("vehicle", {}), "vehicle")
+    want = record.get("vehicle_values_sha256")
+    got = vehicle_values_sha256(vehicle.as_dict())
+    if want is not None and want != got:
+        raise ConfigError(f"{p}: the vehicle parameter values do not match the record's "
+                          f"vehicle_values_sha256 ({want[:12]}... recorded, {got[:12]}... of the "
+                          "values): the record was edited or is corrupt")
+    t_entry = cfg.get("truth", {})
+    if "values" in t_entry:
+        truth = _vehicle_from_record(t_entry, "truth")
+        truth = dataclasses.replace(truth, perturbation=dict(t_entry.get("perturbation") or {}))
+        t_want, t_got = t_entry.get("values_sha256"), vehicle_values_sha256(truth.as_dict())
+        if t_want is not None and t_want != t_got:
+            raise ConfigError(f"{p}: the truth-model parameter values do not match the record's "
+                              "truth.values_sha256: the record was edited or is corrupt")
+    else:
+        truth = apply_perturbation(vehicle, t_entry.get("perturbation") or {})
+    versions = record.get("versions") or {}
+    here = environment_versions()
+    changed = [f"{k} {versions.get(k)!s} -> {here[k]}" for k in VERSION_KEYS
+               if versions.get(k) != here[k]]
+    if changed:
+        text = (f"{p} was written with other versions ({'; '.join(changed)}): the re-run may "
+                "differ from the saved run in the last bits")
+        if strict:
+            raise ConfigError(text)
+        warnings.warn(text, RunRecordWarning, stacklevel=2)
+    block, pass_theta0 = _controller_from_record(cfg, controller)
+    theta0 = None
+    if pass_theta0 and cfg.get("theta0") is not None:
+        theta0 = tuple(np.asarray(a, dtype=float) for a in cfg["theta0"])
+    return SavedRun(
+        path=p, record=record, vehicle=vehicle, truth=truth, controller=block,
+        scenario=from_mapping(Scenario, cfg["scenario"]),
+        profile=from_mapping(RealismProfile, cfg["profile"]),
+        envelope=Envelope(**cfg["envelope"]),
+        requirements=_requirements_from_record(cfg.get("requirements", {})),
+        theta0=theta0, noise_key=tuple(int(k) for k in cfg.get("noise_key", (0, 0))),
+        initial_offset=dict(cfg.get("initial_offset") or {}),
+        record_weights=bool(cfg.get("record_weights", False)))

@@ -21,11 +21,11 @@ from pathlib import Path
 from typing import Any
 
 from fahv.config import ConfigError, TomlConfig, check_choice, check_fields, check_int, \
-    check_range, show
+    check_range, from_mapping, read_toml, show
 from fahv.vehicle.parameters import AERO_COEFFICIENTS, LAYOUT
 from fahv.vehicle.uncertainty import UNCERTAINTY_CASES
 
-__all__ = ["InitialState", "Commands", "Prefilters", "Scenario", "paper_scenario", "load_scenario",
+__all__ = ["InitialState", "TRIM_CHOICES", "Commands", "Prefilters", "Scenario", "paper_scenario", "load_scenario",
            "DURATION_MAX", "DT_MIN", "DT_MAX", "MAX_STEPS", "SEED_MAX", "available_memory"]
 
 #: Longest run, s (about 28 h of flight: far beyond any manoeuvre of this model).
@@ -41,6 +41,11 @@ MEMORY_FRACTION = 0.5
 # bytes per stored value: the output arrays, then the table and the hstack copy made on export
 _BYTES_PER_VALUE = 8 * 3
 _ETA_NAMES = ("eta1", "eta1dot", "eta2", "eta2dot", "eta3", "eta3dot")
+#: How the initial plant state is set (:attr:`InitialState.trim`): the explicit values, the level
+#: trim of the vehicle parameter set, or the level trim of the truth model.
+TRIM_CHOICES = ("off", "vehicle", "truth")
+#: The shorthand ``initial_state = "trim"`` (a file) or ``Scenario(initial_state="trim")``.
+TRIM_SHORTHAND = "trim"
 # stored states and diagnostics of a run of the paper's controller (for estimates in messages)
 _TYPICAL_SIGNALS = 70
 
@@ -74,6 +79,23 @@ class InitialState:
     Every value must be finite and physical: 0 < V <= 30000 ft/s, 0 <= h <= 500000 ft,
     |gamma|, |alpha| <= pi/2 rad, |q| <= 10 rad/s, modal coordinates within +/-100 and their
     rates within +/-10000 1/s. The flight envelope of the run is checked when it is prepared.
+
+    ``trim`` (one of :data:`TRIM_CHOICES`) says where the run starts:
+
+    - ``"off"`` (default): at the values given here (the paper scenario: the paper's state,
+      an exact level trim of the shipped parameter set only);
+    - ``"vehicle"``: at the level trim (:func:`fahv.vehicle.trim.trim_level`) of the run's
+      vehicle parameter set (the nominal set the controller uses, with any changed coefficient)
+      at ``V`` and ``h``: gamma = q = 0, alpha and the static bending eta from the trim, modal
+      rates 0, the actuators at the trim inputs. The controller's alpha_hat(0) comes from the
+      same trim, so its estimates agree with the initial state;
+    - ``"truth"``: at the level trim of the truth model (the set perturbed by the scenario's
+      uncertainty, the profile's density scale applied), so the plant starts in equilibrium
+      under uncertainty too (the controller still initialises from its nominal model).
+
+    With a trim, ``gamma``, ``alpha``, ``q`` and ``eta`` are computed: leave them out (a value
+    other than the default is refused). ``initial_state = "trim"`` in a file (or
+    ``Scenario(initial_state="trim")``) is short for ``trim = "vehicle"`` at the default V, h.
     """
 
     V: float = 7846.4
@@ -82,9 +104,11 @@ class InitialState:
     alpha: float = 0.0219
     q: float = 0.0
     eta: tuple[float, float, float, float, float, float] = (0.594, 0.0, -0.0976, 0.0, -0.0335, 0.0)
+    trim: str = "off"
 
     def __post_init__(self) -> None:
         check_fields(self, "initial_state")
+        check_choice("initial_state.trim", self.trim, TRIM_CHOICES)
         check_range("initial_state.V", self.V, 0.0, 3e4, lo_open=True, unit="ft/s")
         check_range("initial_state.h", self.h, 0.0, 5e5, unit="ft")
         check_range("initial_state.gamma", self.gamma, -math.pi / 2, math.pi / 2, unit="rad")
@@ -93,6 +117,16 @@ class InitialState:
         for i, (name, v) in enumerate(zip(_ETA_NAMES, self.eta)):
             lim = 1e4 if name.endswith("dot") else 100.0
             check_range(f"initial_state.eta[{i}] ({name})", v, -lim, lim)
+        if self.trim != "off":
+            for f in dataclasses.fields(self):
+                if f.name in ("V", "h", "trim"):
+                    continue
+                default = f.default
+                if getattr(self, f.name) != default:
+                    raise ConfigError(
+                        f"key 'initial_state.{f.name}' = {show(getattr(self, f.name))} is computed "
+                        f"by the trim (initial_state.trim = {self.trim!r}); leave it out, or set "
+                        "trim = 'off' to give the initial state explicitly")
 
     def as_array(self):
         """The 11 plant states (:data:`fahv.vehicle.eom.STATE_NAMES`) as a float array."""
@@ -195,6 +229,8 @@ class Scenario(TomlConfig):
     prefilters: Prefilters = field(default_factory=Prefilters)
 
     def __post_init__(self) -> None:
+        if isinstance(self.initial_state, str):
+            object.__setattr__(self, "initial_state", _initial_state_shorthand(self.initial_state))
         check_fields(self)
         check_range("dt", self.dt, DT_MIN, DT_MAX, unit="s")
         if isinstance(self.duration, float) and math.isfinite(self.duration) \
@@ -278,6 +314,42 @@ class Scenario(TomlConfig):
         if self.profile in PROFILES:  # a profile file is checked when the run is prepared
             profile_preset(self.profile).with_overrides(self.profile_overrides)
 
+    @classmethod
+    def from_toml(cls, path: str | Path) -> "Scenario":
+        """Load and validate a scenario file (``initial_state = "trim"`` accepted as shorthand).
+
+        Parameters
+        ----------
+        path : str or Path
+            The file (UTF-8 TOML).
+
+        Raises
+        ------
+        ConfigError
+            For a file problem, an empty file, or an invalid key or value (naming the file).
+        """
+        data = read_toml(path)
+        if not data:
+            raise ConfigError(f"{path}: the file holds no settings (empty or comments only); "
+                              f"write at least one key of {cls.__name__}")
+        try:
+            return from_mapping(cls, _expand_shorthand(data), source=str(path))
+        except ConfigError as exc:
+            raise ConfigError(f"{path}: {exc}") from None
+
+    def replace(self, **changes: Any) -> "Scenario":
+        """A validated copy with fields changed (``initial_state="trim"`` accepted).
+
+        Parameters
+        ----------
+        **changes
+            As for :meth:`fahv.config.TomlConfig.replace` (``section__field=value`` for a field of
+            a section, e.g. ``initial_state__trim="vehicle"``).
+        """
+        if isinstance(changes.get("initial_state"), str):
+            changes["initial_state"] = _initial_state_shorthand(changes["initial_state"])
+        return super().replace(**changes)
+
     @property
     def n_steps(self) -> int:
         """Integration steps of the run, ``round(duration / dt)``."""
@@ -330,6 +402,21 @@ class Scenario(TomlConfig):
                 f"{samples:.3g} samples of {n_signals} signals: about {_gib(need)} of time "
                 f"histories, more than {MEMORY_FRACTION:.0%} of the {_gib(avail)} of memory "
                 "available; shorten the duration or raise output_dt")
+
+
+def _initial_state_shorthand(value: str) -> InitialState:
+    """``"trim"`` -> the level trim of the vehicle at the default V and h."""
+    if value != TRIM_SHORTHAND:
+        raise ConfigError(f"key 'initial_state' = {show(value)} must be a table or "
+                          f"{TRIM_SHORTHAND!r} (the level trim of the vehicle at the default V, h)")
+    return InitialState(trim="vehicle")
+
+
+def _expand_shorthand(data: dict) -> dict:
+    if isinstance(data.get("initial_state"), str):
+        data = dict(data)
+        data["initial_state"] = _initial_state_shorthand(data["initial_state"])
+    return data
 
 
 def paper_scenario(**changes: Any) -> Scenario:
