@@ -40,7 +40,8 @@ from fahv.vehicle.uncertainty import apply_perturbation, uncertainty_case
 
 __all__ = ["simulate", "prepare", "run_prepared", "PreparedRun", "truth_parameters",
            "resolve_inputs", "as_controller_block", "closed_loop_state_names", "weight_names",
-           "WEIGHT_GROUPS", "load_run", "SavedRun", "RunRecordWarning", "VERSION_KEYS"]
+           "WEIGHT_GROUPS", "load_run", "saved_run_from_record", "SavedRun", "RunRecordWarning",
+           "VERSION_KEYS"]
 
 #: Names of the groups of adaptive weights of the shipped controller blocks, in the order of
 #: their ``theta_sizes`` (a block of its own may declare ``weight_groups``).
@@ -959,11 +960,6 @@ def load_run(path, *, controller: ControllerBlock | None = None,
         this environment: the re-run may then differ in the last bits.
     """
     import json
-    import warnings
-
-    from fahv.config import from_mapping
-    from fahv.sim.profiles import RealismProfile
-    from fahv.sim.results import environment_versions, vehicle_values_sha256
 
     p = _record_path(path)
     try:
@@ -972,6 +968,36 @@ def load_run(path, *, controller: ControllerBlock | None = None,
         raise ConfigError(f"run record not found: {p}") from None
     except (OSError, UnicodeDecodeError, ValueError) as exc:
         raise ConfigError(f"{p}: not a readable run record ({exc})") from None
+    return saved_run_from_record(record, p, controller=controller, strict=strict)
+
+
+def saved_run_from_record(record: dict, path=None, *, controller: ControllerBlock | None = None,
+                          strict: bool = False) -> SavedRun:
+    """A :class:`SavedRun` from the content of a run record (``SimulationResult.summary()``).
+
+    Parameters
+    ----------
+    record : dict
+        The record, as :func:`load_run` reads it from ``run.json``.
+    path : path, optional
+        Where it came from (for messages and :meth:`SavedRun.time_histories`).
+    controller : ControllerBlock, optional
+        As for :func:`load_run`.
+    strict : bool
+        As for :func:`load_run`.
+
+    Returns
+    -------
+    SavedRun
+    """
+    import warnings
+    from pathlib import Path
+
+    from fahv.config import from_mapping
+    from fahv.sim.profiles import RealismProfile
+    from fahv.sim.results import environment_versions, vehicle_values_sha256
+
+    p = Path(path) if path is not None else Path("<run record>")
     if not isinstance(record, dict) or not isinstance(record.get("config"), dict) \
             or "scenario" not in record["config"]:
         raise ConfigError(f"{p}: not a run record of fahv (no 'config' with a scenario); "
