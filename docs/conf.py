@@ -71,14 +71,16 @@ API_MODULES: dict[str, list[str]] = {
                      "envelope", "iosys", "report", "sensors", "actuators", "disturbances"],
     "fahv.fuzzy": ["sets", "system", "kernels"],
     "fahv.control": ["base", "fuzzy_backstepping", "references", "presets", "settings", "model",
-                     "observer", "backstepping", "adaptive", "filters"],
+                     "observer", "backstepping", "adaptive", "filters",
+                     "robust_settings", "robust_kernels", "robust"],
     "fahv.sim": ["scenario", "profiles", "requirements", "run", "loop", "stability",
-                 "results", "montecarlo"],
+                 "results", "montecarlo", "linear"],
     "fahv.noise": [],
     "fahv.reproduce": [],
     "fahv.realism": [],
     "fahv.plots": [],
     "fahv.config": [],
+    "fahv.design_check": [],   # documented on docs/robust.md
 }
 
 
