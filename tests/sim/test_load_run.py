@@ -139,3 +139,18 @@ def test_cli_weights_flag(tmp_path):
     cols = json.loads((tmp_path / "run.json").read_text())["units"]
     assert "theta_V[0]" in cols and json.loads((tmp_path / "run.json").read_text())[
         "config"]["record_weights"] is True
+
+
+def test_a_record_from_before_the_full_configuration_still_reruns(tmp_path):
+    """Records written before run.json held the requirements, truth values and class in full."""
+    r = simulate(None, "default", paper_scenario(uncertainty="minus30", **SHORT))
+    r.save(tmp_path, formats=("parquet",))
+    rec = json.loads((tmp_path / "run.json").read_text())
+    cfg = rec["config"]
+    for k in ("controller_class", "initial_offset", "initial_plant_state", "record_weights"):
+        del cfg[k]
+    cfg["requirements"] = {"name": cfg["requirements"]["name"], "source": "requirements.toml"}
+    cfg["truth"] = {"perturbation": cfg["truth"]["perturbation"]}
+    (tmp_path / "run.json").write_text(json.dumps(rec))
+    s = load_run(tmp_path)
+    assert s.differences(s.rerun()) == []

@@ -492,8 +492,8 @@ def simulate(vehicle: VehicleParameters | str | None = None,
     record_weights : bool
         Also store the time histories of the controller's adaptive weights, as signals
         ``theta_V[0]``, ..., ``theta_q[M3-1]`` (:func:`weight_names`; see
-        :meth:`SimulationResult.weights`). Off by default: they are 200 signals for the paper's
-        controller.
+        :meth:`SimulationResult.weights`). Off by default: 54 more signals for the paper's
+        controller with its default premises.
 
     Returns
     -------

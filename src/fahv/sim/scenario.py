@@ -210,7 +210,8 @@ class Scenario(TomlConfig):
         Entries of the profile replaced for this scenario, in the profile's layout
         (e.g. ``{"sensors": {"h": {"sigma": 0.5}}}``).
     initial_state, commands, prefilters
-        See the section classes.
+        See the section classes; ``initial_state="trim"`` is short for
+        ``InitialState(trim="vehicle")`` (start at the vehicle's level trim at the default V, h).
     """
 
     name: str = "custom"
