@@ -304,7 +304,8 @@ def simulate(
         None, "--from", help="Re-run a saved run from its run.json (or its folder), bit-identically; "
                              "reports any signal that differs from the saved files."),
     weights: bool = typer.Option(False, "--weights",
-                                 help="Also store the adaptive weights theta_V[i], ... (many signals)."),
+                                 help="Also store the adaptive weights (signals theta_V, theta_gamma, ... "
+                                      "with an index each; off by default)."),
 ) -> None:
     """Run one closed-loop simulation and print its measures and requirement results."""
     from rich.table import Table
