@@ -555,3 +555,59 @@ def check_design_command(
             with atomic_write(json_path, "w") as fh:
                 json.dump(to_jsonable([r.as_dict() for r in results]), fh, indent=2)
             _out.print(f"wrote {json_path}", markup=False, highlight=False)
+
+
+def _split_names(values: list[str]) -> list[str]:
+    """Names given repeated or comma-separated (``--controllers default,type1``)."""
+    return [v.strip() for item in values for v in item.split(",") if v.strip()]
+
+
+@app.command()
+def compare(
+    controllers: list[str] = typer.Option(
+        [], "--controllers", help="Controllers to compare (repeat or comma-separate); default: "
+                                  "default, type1, nominal-backstepping, state-feedback, "
+                                  "lqr-scheduled, robust."),
+    scenarios: list[str] = typer.Option(
+        [], "--scenarios", help="Single-run scenarios (repeat or comma-separate); 'paper' flies "
+                                "nominal, plus30 and minus30; default: paper and the manoeuvre "
+                                "library."),
+    runs: int = typer.Option(500, "--runs", help="Paired random30 draws per controller."),
+    seed: int = typer.Option(0, "--seed", help="Study seed of the draws and the bootstrap."),
+    profile: str = typer.Option("ideal", "--profile", help=_PROFILE_HELP),
+    out: Path = typer.Option(Path("results/compare"), "--out",
+                             help="Output folder (finished runs are kept there: resume)."),
+    scheduler: Optional[str] = typer.Option(
+        None, "--scheduler", help="Dask scheduler address for the draws (default: this machine)."),
+    duration: Optional[float] = typer.Option(None, "--duration",
+                                             help="Override every scenario's duration, s."),
+    batch_size: int = typer.Option(20, "--batch-size", help="Draws per compiled batch."),
+) -> None:
+    """Compare controllers on the paper cases, the manoeuvre library and paired random30 draws:
+    table, paired tests, figures and report (resumable, Dask optional)."""
+    from fahv.sim.compare import (DEFAULT_CONTROLLERS, DEFAULT_SCENARIOS, check_controllers,
+                                  run_comparison, write_comparison)
+    from fahv.sim.montecarlo import MAX_BATCH_SIZE, MAX_RUNS, check_scheduler
+    from fahv.sim.results import check_output_folder
+    from fahv.sim.scenario import SEED_MAX
+
+    with _user_errors(f"the finished runs are kept in {out}; run the same command again to "
+                      "continue"):
+        _check_int_option("--runs", runs, 0, MAX_RUNS)
+        _check_int_option("--seed", seed, 0, SEED_MAX)
+        _check_int_option("--batch-size", batch_size, 1, MAX_BATCH_SIZE)
+        names = check_controllers(_split_names(controllers) or list(DEFAULT_CONTROLLERS))
+        scs = _split_names(scenarios) or list(DEFAULT_SCENARIOS)
+        if scheduler is not None:
+            check_scheduler(scheduler)
+        check_output_folder(out, what="--out")
+        _announce_compile(names)
+        res = run_comparison(names, scs, n_runs=runs, seed=seed, profile=profile, out_dir=out,
+                             scheduler=scheduler, duration=duration, batch_size=batch_size)
+        write_comparison(res, out)
+    from fahv.compare_report import ranking
+
+    order = ranking(res.summary(n_boot=200))
+    _out.print(f"{len(names)} controllers, {runs} paired draws, {res.wall_time:.0f} s; ranking: "
+               f"{', '.join(order)}; report: {out / 'report.md'}", markup=False, highlight=False,
+               soft_wrap=True)
