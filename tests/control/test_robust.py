@@ -64,9 +64,10 @@ def test_controller_is_at_rest_at_a_level_trim():
     sc = paper_scenario(commands__V_step=0.0, commands__h_step=0.0, duration=20.0)
     run = prepare(None, "robust", sc, profile="ideal")
     pc, data = run.ctrl
-    xc = run.z0[23:].copy()
-    from fahv.vehicle.sensors import true_signals
-    y = np.zeros(4)
+    from fahv.sim.loop import Z_CTRL
+    from fahv.vehicle.sensors import N_SENSORS, true_signals
+    xc = run.z0[Z_CTRL:].copy()
+    y = np.zeros(N_SENSORS)
     true_signals(run.z0[:11], y)
     r = np.array([y[0], 0.0, 0.0, y[1], 0.0, 0.0])
     work = np.zeros(int(run.blocks[4][12]))
@@ -84,8 +85,24 @@ def test_controller_is_at_rest_at_a_level_trim():
 
 def test_eigenvalues_cover_the_fast_filters():
     ev = RobustController().eigenvalues()
-    assert min(e.real for e in ev) < -100.0 + 1e-9   # the first innovation gain (1 ft / 10 ms)
+    # the first innovation gain (0.6 ft / 1 ft)^2 / 10 ms
+    assert min(e.real for e in ev) == pytest.approx(-36.0)
     assert any(abs(abs(e) - 21.35) < 1e-6 for e in ev)   # the notch poles
+
+
+def test_sampled_50_hz_flies():
+    """A 50 Hz flight computer (the realism study's element): the observer's covariance (R3) is
+    integrated by one RK4 step per 20 ms sample; its first decay 2 x 36 1/s stays inside RK4's
+    stability region (it went non-finite within 0.1 s with a 1 ft initial altitude sigma)."""
+    from fahv.sim.profiles import profile_preset
+
+    prof = profile_preset("ideal").with_overrides(
+        {"flight_computer": {"mode": "sampled", "rate": 50.0}})
+    r = simulate(controller="robust", scenario=paper_scenario(uncertainty="minus30",
+                                                              duration=20.0), profile=prof)
+    assert r.completed, r.message
+    assert r.metrics["max_abs_e_h"] < 5.0
+    assert np.isfinite(r["alpha_hat"]).all()
 
 
 @pytest.fixture(scope="module")

@@ -88,7 +88,7 @@ class RobustObserver:
     gyro_noise_deg: float = 0.01      # deg/s per sample: tactical-grade rate gyro
     lift_walk: float = 5e-6           # rad/s per sqrt(s): slow drift; faster passes h noise to q
     bias_walk_deg: float = 1e-5       # deg/s per sqrt(s): the gyro bias is nearly constant
-    initial_altitude: float = 1.0     # ft: 1-sigma of h_hat(0), one measured sample
+    initial_altitude: float = 0.6     # ft: 1-sigma of h_hat(0); < 1 ft: (R3) stable at 50 Hz
     initial_gamma_deg: float = 0.01   # deg: the flight starts level
     initial_alpha_deg: float = 0.05   # deg: alpha_hat(0) is the nominal trim
     initial_lift: float = 3e-3        # rad/s: 1-sigma at engagement, ~70 % of g/V (direct lift)
@@ -107,10 +107,14 @@ class RobustObserver:
     def __post_init__(self) -> None:
         _check_fields("observer", self)
         rate = (self.initial_altitude / self.altitude_noise) ** 2 / self.sample_time
-        if rate > 250.0:
+        # the covariance (R3) starts decaying at 2 x rate: RK4 at a 50 Hz flight computer is
+        # stable while 2 x rate x 0.02 s < 2.8
+        if rate > 70.0:
             raise ConfigError(f"keys 'observer.initial_altitude' = {self.initial_altitude} and "
                               f"'observer.altitude_noise' = {self.altitude_noise}: the first "
-                              f"innovation gain {rate:.0f} 1/s exceeds 250 1/s (RK4 at 100 Hz)")
+                              f"innovation gain {rate:.0f} 1/s exceeds 70 1/s (RK4 of the "
+                              "covariance at 50 Hz); allowed: (initial_altitude/altitude_noise)^2"
+                              "/sample_time <= 70")
 
 
 @dataclass(frozen=True)
