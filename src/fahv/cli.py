@@ -574,7 +574,9 @@ def compare(
                                 "library."),
     runs: int = typer.Option(500, "--runs", help="Paired random30 draws per controller."),
     seed: int = typer.Option(0, "--seed", help="Study seed of the draws and the bootstrap."),
-    profile: str = typer.Option("ideal", "--profile", help=_PROFILE_HELP),
+    profile: str = typer.Option("ideal", "--profile",
+                                help="Realism profile of every run: 'ideal', 'realistic' or a "
+                                     "TOML file."),
     out: Path = typer.Option(Path("results/compare"), "--out",
                              help="Output folder (finished runs are kept there: resume)."),
     scheduler: Optional[str] = typer.Option(

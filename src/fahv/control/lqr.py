@@ -455,7 +455,13 @@ class ScheduledLQRController(ControllerBlock):
         self.name = settings.name
 
     def design(self, vehicle) -> LQRDesign:
-        """The gains on the grid for the nominal parameter set ``vehicle`` (cached)."""
+        """The gains on the grid (cached; :func:`design_scheduled_lqr`).
+
+        Parameters
+        ----------
+        vehicle : VehicleParameters
+            The nominal parameter set.
+        """
         return design_scheduled_lqr(self.settings, vehicle)
 
     def build(self, vehicle, scenario, envelope, y0, r0, u0) -> ControllerArrays:

@@ -379,12 +379,26 @@ class ComparisonResult:
         return df
 
     def summary(self, n_boot: int = 2000):
-        """:func:`summary_table` of this comparison (bootstrap seeded by the comparison's seed)."""
+        """:func:`summary_table` of this comparison (bootstrap seeded by the comparison's seed).
+
+        Parameters
+        ----------
+        n_boot : int
+            Bootstrap resamples of the success-rate intervals.
+        """
         return summary_table(self.rows, self.controllers, n_boot=n_boot,
                              seed=self.settings["seed"])
 
     def paired(self, pairs=None, n_boot: int = 2000):
-        """:func:`paired_table` of this comparison."""
+        """:func:`paired_table` of this comparison.
+
+        Parameters
+        ----------
+        pairs : sequence of (a, b), optional
+            The pairs (default: every pair of controllers).
+        n_boot : int
+            Bootstrap resamples.
+        """
         return paired_table(self.rows, self.controllers, pairs=pairs, n_boot=n_boot,
                             seed=self.settings["seed"])
 
