@@ -143,11 +143,14 @@ def _latency_loop_for(kern, with_work: bool):
 
 
 def _interleaved(pairs: dict, rounds: int) -> dict:
-    """Time each case's (before, after) callables alternately, ``rounds`` times each."""
-    times = {key: ([], []) for key in pairs}
+    """Time each case's callables (before, after, ...) alternately, ``rounds`` times each; the
+    order is reversed every other round."""
+    times = {key: tuple([] for _ in fns) for key, fns in pairs.items()}
     for r in range(rounds):
-        for key, (before, after) in pairs.items():
-            order = ((0, before), (1, after)) if r % 2 == 0 else ((1, after), (0, before))
+        for key, fns in pairs.items():
+            order = list(enumerate(fns))
+            if r % 2:
+                order.reverse()
             for slot, fn in order:
                 t0 = time.perf_counter()
                 fn()
@@ -165,7 +168,8 @@ def compare(base, quick: bool) -> dict:
     kinds, mf, rules = fls.packed()
     X = rng.uniform([7500, -0.03, -0.04], [9200, 0.09, 0.04], size=(1024, 3))
     phi = np.empty(27)
-    work = np.empty(K.it2_work_size(kinds, rules))
+    work = np.empty(K.it2_work_size(kinds, rules))      # flat scratch
+    rows = K.it2_work(kinds, rules)                     # 2-D scratch (no reshape per call)
     old_loop = _latency_loop_for(base, False)
     new_loop = _latency_loop_for(K, True)
     n = 20_000 if quick else 100_000
@@ -175,9 +179,11 @@ def compare(base, quick: bool) -> dict:
             code = method_code(name)
             old_loop(10, X, kinds, mf, rules, theta, code, phi)
             new_loop(10, X, kinds, mf, rules, theta, code, phi, work)
+            new_loop(10, X, kinds, mf, rules, theta, code, phi, rows)
             pairs[("latency", f"{name}, {label}")] = (
                 lambda th=theta, c=code: old_loop(n, X, kinds, mf, rules, th, c, phi),
-                lambda th=theta, c=code: new_loop(n, X, kinds, mf, rules, th, c, phi, work))
+                lambda th=theta, c=code: new_loop(n, X, kinds, mf, rules, th, c, phi, work),
+                lambda th=theta, c=code: new_loop(n, X, kinds, mf, rules, th, c, phi, rows))
     # Batch throughput.
     B = 5_000 if quick else 20_000
     for M, p, ns in GRIDS:
@@ -196,13 +202,17 @@ def compare(base, quick: bool) -> dict:
                 lambda a=(XB, k_, m_, r_, th, code, y0, p0): base.it2_output_batch(*a),
                 lambda a=(XB, k_, m_, r_, th, code, y1, p1): K.it2_output_batch(*a))
     times = _interleaved(pairs, rounds)
-    for (kind, label), (t0, t1) in times.items():
+    for (kind, label), ts in times.items():
         if kind == "latency":
+            t0, t1, t2 = ts
             out["latency_ns"][label] = {
                 "before_best": 1e9 * min(t0) / n, "after_best": 1e9 * min(t1) / n,
                 "before_median": 1e9 * statistics.median(t0) / n,
-                "after_median": 1e9 * statistics.median(t1) / n}
+                "after_median": 1e9 * statistics.median(t1) / n,
+                "after_rows_best": 1e9 * min(t2) / n,
+                "after_rows_median": 1e9 * statistics.median(t2) / n}
         else:
+            t0, t1 = ts
             out["batch_evals_per_s"][label] = {
                 "before_best": B / min(t0), "after_best": B / min(t1),
                 "before_median": B / statistics.median(t0),
@@ -213,13 +223,17 @@ def compare(base, quick: bool) -> dict:
 def report_compare(res) -> str:
     lines = [f"## Before/after, same process, {res['rounds']} interleaved rounds (best; median)", "",
              "Single-call latency of `it2_output` (p = 3, 3 sets each, M = 27), ns per call "
-             "from compiled code; after: with caller-owned `work`.", "",
-             "| method | before best | after best | after/before best | before median "
-             "| after median | after/before median |", "|---|---:|---:|---:|---:|---:|---:|"]
+             "from compiled code; after: with caller-owned `work`, flat (`it2_work_size` words, "
+             "reshaped on every call) and 2-D (`it2_work`).", "",
+             "| method | before best | after best, flat | after/before | after best, 2-D "
+             "| after/before | before median | after median, 2-D | after/before median |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for k, v in res["latency_ns"].items():
         lines.append(f"| {k} | {v['before_best']:.0f} | {v['after_best']:.0f} | "
-                     f"{v['after_best'] / v['before_best']:.3f} | {v['before_median']:.0f} | "
-                     f"{v['after_median']:.0f} | {v['after_median'] / v['before_median']:.3f} |")
+                     f"{v['after_best'] / v['before_best']:.3f} | {v['after_rows_best']:.0f} | "
+                     f"{v['after_rows_best'] / v['before_best']:.3f} | "
+                     f"{v['before_median']:.0f} | {v['after_rows_median']:.0f} | "
+                     f"{v['after_rows_median'] / v['before_median']:.3f} |")
     lines += ["", "Batch throughput of `it2_output_batch`, evaluations per second (y and phi), "
               "one thread.", "",
               "| rules, method | before best | after best | after/before best | before median "

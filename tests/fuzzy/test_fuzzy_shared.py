@@ -30,3 +30,39 @@ def test_shared_premises_match_separate_evaluations(method):
                              np.zeros(K.it2_work_size(kinds, rules)))
             assert y == ys[k]
             assert np.array_equal(phi, phis[k])
+
+
+@pytest.mark.parametrize("method", [K.METHOD_EXACT, K.METHOD_KM, K.METHOD_EKM, K.METHOD_EIASC,
+                                    K.METHOD_NIE_TAN, K.METHOD_WU_MENDEL])
+def test_fire_then_reduce_equals_the_full_evaluation(method):
+    """The public two-stage API (it2_fire, it2_reduce_fired) against it2_full, with flat and 2-D
+    scratch, inputs far outside the sets included; a second reduction leaves the firing intact."""
+    kinds, mf, rules = grid_system([(-1.0, 1.0), (0.0, 2.0), (-3.0, 3.0)], n_sets=3,
+                                   sigma_ratio=0.6).packed()
+    M = rules.shape[0]
+    rng = np.random.default_rng(10 + method)
+    rows = K.it2_work(kinds, rules)
+    assert rows.shape == (K.N_WORK_ROWS, M + 1)
+    flat = np.zeros(K.it2_work_size(kinds, rules))
+    for _ in range(200):
+        x = rng.uniform([-15.0, -10.0, -40.0], [15.0, 12.0, 40.0])
+        theta = rng.normal(size=M) * 10.0 ** rng.integers(-3, 3)
+        phi_ref, phi_flat, phi_rows, phi_other = (np.zeros(M) for _ in range(4))
+        ref = K.it2_full(x, kinds, mf, rules, theta, method, phi_ref, flat)
+        assert K.it2_full(x, kinds, mf, rules, theta, method, phi_rows, rows) == ref
+        assert np.array_equal(phi_rows, phi_ref)
+        K.it2_fire(x, kinds, mf, rules, rows)
+        K.it2_reduce_fired(kinds, rules, rng.normal(size=M), method, phi_other, rows)
+        assert K.it2_reduce_fired(kinds, rules, theta, method, phi_flat, rows) == ref
+        assert np.array_equal(phi_flat, phi_ref)
+
+
+def test_too_small_scratch_is_refused_with_its_size():
+    kinds, mf, rules = grid_system([(-1.0, 1.0)] * 2, n_sets=3).packed()
+    x, theta, phi = np.zeros(2), np.zeros(9), np.zeros(9)
+    with pytest.raises(ValueError, match=r"it2_work\(kinds, rules\) = \(15, max\(M \+ 1"):
+        K.it2_output(x, kinds, mf, rules, theta, K.METHOD_EXACT, phi, np.zeros((15, 9)))
+    with pytest.raises(ValueError, match=r"it2_work_size\(kinds, rules\)"):
+        K.it2_output(x, kinds, mf, rules, theta, K.METHOD_EXACT, phi, np.zeros(15 * 9))
+    rows = K.it2_work_rows(kinds, rules, np.zeros(K.it2_work_size(kinds, rules)))
+    assert rows.shape == (K.N_WORK_ROWS, 10)

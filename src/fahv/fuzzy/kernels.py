@@ -67,11 +67,13 @@ import math
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 __all__ = [
     "METHOD_EXACT", "METHOD_KM", "METHOD_EKM", "METHOD_EIASC", "METHOD_NIE_TAN",
     "METHOD_WU_MENDEL", "N_METHODS", "KIND_NONE", "KIND_UNCERTAIN_STD", "KIND_UNCERTAIN_MEAN",
-    "KIND_TRAPEZOID", "N_MF_PARAMS", "N_WORK_ROWS", "SWITCH_NONE", "it2_work_size", "membership_grades",
+    "KIND_TRAPEZOID", "N_MF_PARAMS", "N_WORK_ROWS", "SWITCH_NONE", "it2_work_size", "it2_work",
+    "it2_work_rows", "it2_fire", "it2_reduce_fired", "membership_grades",
     "firing_interval", "firing_interval_scaled", "type_reduce", "wu_mendel_bounds", "it2_output",
     "it2_full", "it2_output_batch", "it2_full_batch", "it2_full_batch_rows",
 ]
@@ -149,6 +151,74 @@ def it2_work_size(kinds, rules):
     int
     """
     return N_WORK_ROWS * _work_width(kinds.shape[0], kinds.shape[1], rules.shape[0])
+
+
+@njit(cache=True)
+def it2_work(kinds, rules):
+    """Scratch for the single-input kernels, shaped ``(N_WORK_ROWS, max(M + 1, p nmax))``.
+
+    The kernels accept either this 2-D array or a flat one of :func:`it2_work_size` words; the
+    2-D form is used as it is (a flat one is reshaped on every call, which costs about as much as
+    a tenth of a small system's evaluation).
+
+    Parameters
+    ----------
+    kinds : int64 (p, nmax)
+        Set kinds of the packed system.
+    rules : int64 (M, p)
+        Rules of the packed system.
+
+    Returns
+    -------
+    work : float64 (N_WORK_ROWS, W)
+    """
+    return np.empty((N_WORK_ROWS, _work_width(kinds.shape[0], kinds.shape[1], rules.shape[0])))
+
+
+@njit(cache=True, inline="always")
+def it2_work_rows(kinds, rules, work):
+    """The scratch ``work`` as the 2-D rows the kernels use: a flat scratch reshaped once.
+
+    A caller that evaluates several systems per step on one flat scratch calls this once and
+    passes the result to each kernel (a flat scratch would be reshaped on every call). A 2-D
+    scratch is returned as it is; either is checked for size.
+
+    Parameters
+    ----------
+    kinds, rules : arrays
+        The packed system with the widest scratch among those the rows will serve.
+    work : float64 array
+        Flat (at least :func:`it2_work_size` words) or 2-D (:func:`it2_work`).
+
+    Returns
+    -------
+    rows : float64 (N_WORK_ROWS, W), a view of ``work``
+    """
+    return _rows(work, _work_width(kinds.shape[0], kinds.shape[1], rules.shape[0]))
+
+
+def _rows(work, W):
+    """The scratch as its ``(N_WORK_ROWS, W)`` rows (compiled code only)."""
+    raise NotImplementedError("_rows is only available inside compiled code")
+
+
+@overload(_rows, inline="always")
+def _rows_impl(work, W):
+    """A 2-D scratch is used as it is; a flat one is reshaped (both are checked for size)."""
+    if work.ndim == 2:
+        def rows_2d(work, W):
+            if work.shape[0] < N_WORK_ROWS or work.shape[1] < W:
+                raise ValueError("work is too small: it needs the shape of it2_work(kinds, rules)"
+                                 " = (15, max(M + 1, p nmax))")
+            return work
+        return rows_2d
+
+    def rows_flat(work, W):
+        if work.shape[0] < N_WORK_ROWS * W:
+            raise ValueError("work is too small: it needs it2_work_size(kinds, rules) = "
+                             "15 max(M + 1, p nmax) float64 words")
+        return work[:N_WORK_ROWS * W].reshape(N_WORK_ROWS, W)
+    return rows_flat
 
 
 # --------------------------------------------------------------------------------------------
@@ -1391,11 +1461,7 @@ def wu_mendel_bounds(theta, f_lo, f_hi):
 @_inline
 def _it2_into(x, kinds, mf, rules, theta, method, phi_out, work):
     M = rules.shape[0]
-    W = _work_width(kinds.shape[0], kinds.shape[1], M)
-    if work.shape[0] < N_WORK_ROWS * W:
-        raise ValueError("work is too small: it needs it2_work_size(kinds, rules) = "
-                         "15 max(M + 1, p nmax) float64 words")
-    w = work[:N_WORK_ROWS * W].reshape(N_WORK_ROWS, W)
+    w = _rows(work, _work_width(kinds.shape[0], kinds.shape[1], M))
     iw = w.view(np.int64)
     te = _order_for(theta, method, w, _R_TS, iw, _R_ORDER, _R_SA, _R_MERGE)
     _firing_scaled_into(x, 0, kinds, mf, rules, w, _R_FL, _R_FH, iw, _R_ODO)
@@ -1419,9 +1485,10 @@ def it2_full(x, kinds, mf, rules, theta, method, phi_out, work=None):
         One of ``METHOD_*``.
     phi_out : float64 (M,)
         Written with phi of equation (17).
-    work : float64 (n,), optional
-        Caller-owned scratch, ``n >= it2_work_size(kinds, rules)``; contents are overwritten. With
-        it the call allocates nothing; without it, it allocates the scratch.
+    work : float64 array, optional
+        Caller-owned scratch: :func:`it2_work` (fastest) or flat with at least
+        :func:`it2_work_size` words; contents are overwritten. With it the call allocates
+        nothing; without it, it allocates the scratch.
 
     Returns
     -------
@@ -1457,9 +1524,10 @@ def it2_output(x, kinds, mf, rules, theta, method, phi_out, work=None):
         One of ``METHOD_*``.
     phi_out : float64 (M,)
         Output buffer for phi = (xi_l + xi_r)/2.
-    work : float64 (n,), optional
-        Caller-owned scratch, ``n >= it2_work_size(kinds, rules)`` = ``15 max(M + 1, p nmax)``;
-        contents are overwritten. Without it every call allocates its scratch.
+    work : float64 array, optional
+        Caller-owned scratch: :func:`it2_work` (fastest), or flat with at least
+        :func:`it2_work_size` = ``15 max(M + 1, p nmax)`` words; contents are overwritten.
+        Without it every call allocates its scratch.
 
     Returns
     -------
@@ -1470,6 +1538,67 @@ def it2_output(x, kinds, mf, rules, theta, method, phi_out, work=None):
         w = np.empty(it2_work_size(kinds, rules))
         return _it2_into(x, kinds, mf, rules, theta, method, phi_out, w)[0]
     return _it2_into(x, kinds, mf, rules, theta, method, phi_out, work)[0]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def it2_fire(x, kinds, mf, rules, work):
+    """Firing interval of one input vector into ``work``, for :func:`it2_reduce_fired`.
+
+    The first half of :func:`it2_output`: several systems that share premises (the same sets and
+    rules) and differ only in their consequents need the firing once and one reduction each. The
+    firing is stored divided by the largest upper firing (module docstring); the reductions read
+    it and leave it in place.
+
+    Parameters
+    ----------
+    x : float64 (p,)
+        One input vector.
+    kinds, mf, rules : arrays
+        Packed system (module docstring).
+    work : float64 array
+        Scratch as for :func:`it2_output`; it holds the firing afterwards.
+
+    Returns
+    -------
+    log_scale : float
+        The common factor removed: true firing = stored firing * exp(log_scale).
+    """
+    w = _rows(work, _work_width(kinds.shape[0], kinds.shape[1], rules.shape[0]))
+    iw = w.view(np.int64)
+    return _firing_scaled_into(x, 0, kinds, mf, rules, w, _R_FL, _R_FH, iw, _R_ODO)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def it2_reduce_fired(kinds, rules, theta, method, phi_out, work):
+    """Type reduction (17) of the firing :func:`it2_fire` left in ``work``, for consequents
+    ``theta``.
+
+    ``it2_fire`` then ``it2_reduce_fired`` gives bit for bit the result of :func:`it2_full` on
+    the same input; ``it2_reduce_fired`` may be called again with other consequents.
+
+    Parameters
+    ----------
+    kinds, rules : arrays
+        The packed system ``it2_fire`` was called with.
+    theta : float64 (M,)
+        Consequent centroids.
+    method : int
+        One of ``METHOD_*``.
+    phi_out : float64 (M,)
+        Written with phi of equation (17).
+    work : float64 array
+        The scratch ``it2_fire`` wrote.
+
+    Returns
+    -------
+    (y, y_l, y_r, k_l, k_r) : (float, float, float, int, int)
+    """
+    M = rules.shape[0]
+    w = _rows(work, _work_width(kinds.shape[0], kinds.shape[1], M))
+    iw = w.view(np.int64)
+    te = _order_for(theta, method, w, _R_TS, iw, _R_ORDER, _R_SA, _R_MERGE)
+    return _reduce(M, w, _R_FL, _R_FH, _R_TS, _R_LS, _R_US, _R_SA, iw, _R_ORDER, method, phi_out,
+                   0, te)
 
 
 @njit(cache=True, error_model="numpy")

@@ -3,19 +3,17 @@
 The paper's controller approximates F_V, F_gamma and F_alpha with three systems on the same premise
 vector x = [V, alpha_hat] and the same sets; only the consequents theta_k differ. The firing
 interval (the membership grades and the rule products, most of the cost of an evaluation) is the
-same for all three, so it is computed once. Each result is bit-identical to
+same for all three, so it is computed once (:func:`fahv.fuzzy.kernels.it2_fire`) and reduced
+three times (:func:`fahv.fuzzy.kernels.it2_reduce_fired`). Each result is bit-identical to
 :func:`fahv.fuzzy.kernels.it2_output` on the same inputs: the same kernels run in the same order on
 the same scratch rows.
 """
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
-from fahv.fuzzy.kernels import (N_WORK_ROWS, _R_FH, _R_FL, _R_LS, _R_MERGE, _R_ODO, _R_ORDER,
-                                _R_SA, _R_TS, _R_US, _firing_scaled_into, _order_for, _reduce,
-                                _work_width)
+from fahv.fuzzy.kernels import it2_fire, it2_reduce_fired, it2_work_rows
 
 __all__ = ["it2_output_shared3"]
 
@@ -37,26 +35,17 @@ def it2_output_shared3(x, kinds, mf, rules, theta_a, theta_b, theta_c, method, p
         One of the ``METHOD_*`` constants.
     phi_a, phi_b, phi_c : float64 (M,)
         Written with the regressors phi of (17).
-    work : float64 (n,)
-        Caller-owned scratch, ``n >= it2_work_size(kinds, rules)``.
+    work : float64 array
+        Caller-owned scratch: flat with at least ``it2_work_size(kinds, rules)`` words, or 2-D
+        (:func:`fahv.fuzzy.kernels.it2_work`, :func:`fahv.fuzzy.kernels.it2_work_rows`).
 
     Returns
     -------
     (y_a, y_b, y_c) : floats
     """
-    M = rules.shape[0]
-    W = _work_width(kinds.shape[0], kinds.shape[1], M)
-    w = work[:N_WORK_ROWS * W].reshape(N_WORK_ROWS, W)
-    iw = w.view(np.int64)
-    # the firing rows are read, never written, by the ordering and the reduction
-    _firing_scaled_into(x, 0, kinds, mf, rules, w, _R_FL, _R_FH, iw, _R_ODO)
-    te = _order_for(theta_a, method, w, _R_TS, iw, _R_ORDER, _R_SA, _R_MERGE)
-    y_a = _reduce(M, w, _R_FL, _R_FH, _R_TS, _R_LS, _R_US, _R_SA, iw, _R_ORDER, method, phi_a,
-                  0, te)[0]
-    te = _order_for(theta_b, method, w, _R_TS, iw, _R_ORDER, _R_SA, _R_MERGE)
-    y_b = _reduce(M, w, _R_FL, _R_FH, _R_TS, _R_LS, _R_US, _R_SA, iw, _R_ORDER, method, phi_b,
-                  0, te)[0]
-    te = _order_for(theta_c, method, w, _R_TS, iw, _R_ORDER, _R_SA, _R_MERGE)
-    y_c = _reduce(M, w, _R_FL, _R_FH, _R_TS, _R_LS, _R_US, _R_SA, iw, _R_ORDER, method, phi_c,
-                  0, te)[0]
+    rows = it2_work_rows(kinds, rules, work)      # reshaped once for the four calls
+    it2_fire(x, kinds, mf, rules, rows)
+    y_a = it2_reduce_fired(kinds, rules, theta_a, method, phi_a, rows)[0]
+    y_b = it2_reduce_fired(kinds, rules, theta_b, method, phi_b, rows)[0]
+    y_c = it2_reduce_fired(kinds, rules, theta_c, method, phi_c, rows)[0]
     return y_a, y_b, y_c
