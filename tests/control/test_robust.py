@@ -38,6 +38,7 @@ def test_every_value_of_the_preset_file_has_a_comment():
     ({"observer__initial_altitude": 3.0}, "observer.initial_altitude"),
     ({"gains__k_q": -1.0}, "gains.k_q"),
     ({"gains__altitude_gain_max": 0.5}, "gains.altitude_gain_max"),
+    ({"filters__alpha_omega_settled": 10.0}, "filters.alpha_omega_settled"),
 ])
 def test_invalid_settings_name_the_key(change, key):
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):

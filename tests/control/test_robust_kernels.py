@@ -213,3 +213,15 @@ def test_velocity_observer_R13():
     dV, dphi = rk.velocity_observer(8000.2, 8000.0, 0.3, -12.0, 50.0, 0.4, 10.0, 0.1)
     assert dV == pytest.approx(-12.0 + 15.0 + 2.0)
     assert dphi == pytest.approx(1.0)
+
+
+def test_alpha_filter_schedule_R4a_between_its_bandwidths():
+    """(R4a): omega_settled at a learnt lift residual, omega_fast at or above sd_ref, linear in
+    the variance between (by hand: a quarter of sd_ref^2 -> a quarter of the way)."""
+    fast, settled, sd = 9.0, 4.0, 3e-4
+    assert rk.alpha_filter_omega(0.0, fast, settled, sd) == settled
+    assert rk.alpha_filter_omega(sd * sd, fast, settled, sd) == pytest.approx(fast)
+    assert rk.alpha_filter_omega(9.0 * sd * sd, fast, settled, sd) == pytest.approx(fast)
+    assert rk.alpha_filter_omega(0.25 * sd * sd, fast, settled, sd) == pytest.approx(
+        settled + 0.25 * (fast - settled))
+    assert rk.alpha_filter_omega(-1e-12, fast, settled, sd) == settled   # round-off below 0

@@ -33,7 +33,8 @@ from fahv.control.model import control_gains_at, control_oriented_model_at, dyna
 from fahv.control.presets import register_preset
 from fahv.control.references import R_HD, R_HDDOT_D, R_HDOT_D, R_VD, R_VDDOT_D, R_VDOT_D
 from fahv.control.robust_kernels import (
-    KF_B, KF_D, KF_G, KF_GAMMA, KF_THETA, KF_Y, N_KF, N_KF_PACKED, altitude_gain_factor,
+    KF_B, KF_D, KF_G, KF_GAMMA, KF_THETA, KF_Y, N_KF, N_KF_PACKED, alpha_filter_omega,
+    altitude_gain_factor,
     altitude_observer, compensation_derivative, dead_zone, governor_axis, lift_slope,
     limited_command_filter, notch_derivatives, notch_output, packed_index, pitch_rate_predictor,
     projected_law, riccati_derivative, thrust_lift, unpack_covariance, velocity_observer)
@@ -89,6 +90,7 @@ PARAMETER_NAMES = (
     "gov_on", "gov_omega", "gov_zeta", "hdot_max", "hddot_max", "gov_tau", "phi_margin",
     "catch_h", "catch_V",
     "phi_min", "phi_max", "de_min", "de_max",
+    "alpha_omega_settled", "alpha_sd_ref",
 )
 (P_QUASI_STATIC, P_PASSES, P_METHOD,
  P_K_H, P_K_GAMMA, P_K_ALPHA, P_K_Q, P_K_V, P_KAPPA, P_EB_V, P_EB_GAMMA, P_EB_ALPHA, P_EB_Q,
@@ -104,8 +106,9 @@ PARAMETER_NAMES = (
  P_NOTCH_ON, P_NOTCH_OMEGA, P_NOTCH_ZETA_NUM, P_NOTCH_ZETA_DEN,
  P_GOV_ON, P_GOV_OMEGA, P_GOV_ZETA, P_HDOT_MAX, P_HDDOT_MAX, P_GOV_TAU, P_PHI_MARGIN,
  P_CATCH_H, P_CATCH_V,
- P_PHI_MIN, P_PHI_MAX, P_DE_MIN, P_DE_MAX) = range(75)
-N_PARAMETERS = 75
+ P_PHI_MIN, P_PHI_MAX, P_DE_MIN, P_DE_MAX,
+ P_ALPHA_OMEGA_SETTLED, P_ALPHA_SD_REF) = range(77)
+N_PARAMETERS = 77
 assert len(PARAMETER_NAMES) == N_PARAMETERS and len(STATE_NAMES) == C_THETA
 
 METHODS = {"exact": METHOD_EXACT, "km": METHOD_KM, "ekm": METHOD_EKM, "eiasc": METHOD_EIASC,
@@ -328,14 +331,17 @@ def _observer(xc, y, V, q_f, F_hat_gamma, G, sig, pc, work, dxc):
 
 @njit(cache=True, error_model="numpy")
 def _command_filters(xc, pc, gamma_d, gamma_ref, alpha_d, q_d, dxc):
-    """Limited command filters (R4) of the feedback part of gamma_d, of alpha_d and of q_d: the
-    protection limits (on the whole gamma_c = gamma_ref + filtered feedback)."""
+    """Limited command filters (R4) of the feedback part of gamma_d, of alpha_d (its bandwidth
+    scheduled by (R4a)) and of q_d: the protection limits (on the whole gamma_c = gamma_ref +
+    filtered feedback)."""
+    w_alpha = alpha_filter_omega(xc[I_P_DD], pc[P_ALPHA_OMEGA], pc[P_ALPHA_OMEGA_SETTLED],
+                                 pc[P_ALPHA_SD_REF])
     gm = pc[P_GAMMA_MAX]
     dxc[C_GAMMA_C], dxc[C_GAMMADOT_C] = limited_command_filter(
         xc[C_GAMMA_C], xc[C_GAMMADOT_C], gamma_d - gamma_ref, pc[P_GAMMA_OMEGA], pc[P_GAMMA_ZETA],
         -gm - gamma_ref, gm - gamma_ref, pc[P_GAMMA_RATE_MAX])
     dxc[C_ALPHA_C], dxc[C_ALPHADOT_C] = limited_command_filter(
-        xc[C_ALPHA_C], xc[C_ALPHADOT_C], alpha_d, pc[P_ALPHA_OMEGA], pc[P_ALPHA_ZETA],
+        xc[C_ALPHA_C], xc[C_ALPHADOT_C], alpha_d, w_alpha, pc[P_ALPHA_ZETA],
         pc[P_ALPHA_MIN], pc[P_ALPHA_MAX], pc[P_ALPHA_RATE_MAX])
     dxc[C_Q_C], dxc[C_QDOT_C] = limited_command_filter(
         xc[C_Q_C], xc[C_QDOT_C], q_d, pc[P_Q_OMEGA], pc[P_Q_ZETA], -pc[P_Q_MAX], pc[P_Q_MAX],
@@ -560,6 +566,7 @@ class RobustController(ControllerBlock):
             "phi_margin": gv.phi_margin, "catch_h": gv.catch_up_h, "catch_V": gv.catch_up_V,
             "phi_min": envelope.phi_act_min, "phi_max": envelope.phi_act_max,
             "de_min": de_lo, "de_max": de_hi,
+            "alpha_omega_settled": fl.alpha_omega_settled, "alpha_sd_ref": fl.alpha_sd_ref,
         }
         assert set(values) == set(PARAMETER_NAMES)
         return np.array([values[n] for n in PARAMETER_NAMES], dtype=float)
@@ -632,6 +639,7 @@ class RobustController(ControllerBlock):
         out: list[complex] = []
         f = s.filters
         pairs = [(f.gamma_omega, f.gamma_zeta), (f.alpha_omega, f.alpha_zeta),
+                 (f.alpha_omega_settled, f.alpha_zeta),
                  (f.q_omega, f.q_zeta), (s.governor.omega, s.governor.zeta)]
         if s.notch.enabled:
             pairs.append((s.notch.omega, s.notch.zeta_den))

@@ -20,7 +20,8 @@ from fahv.vehicle.parameters import I_CL_A, I_CL_ETA, I_G, I_K_EC, I_M
 __all__ = ["notch_output", "notch_derivatives", "lift_slope", "thrust_lift", "packed_index",
            "unpack_covariance", "riccati_derivative", "altitude_observer", "limited_command_filter",
            "compensation_derivative", "governor_axis", "dead_zone", "projected_law",
-           "altitude_gain_factor", "pitch_rate_predictor", "velocity_observer"]
+           "altitude_gain_factor", "pitch_rate_predictor", "velocity_observer",
+           "alpha_filter_omega"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -94,6 +95,32 @@ def limited_command_filter(x, xdot, u, omega, zeta, lo, hi, rate_max):
     v = omega / (2.0 * zeta) * (um - x)
     v = min(max(v, -rate_max), rate_max)
     return xdot, 2.0 * zeta * omega * (v - xdot)
+
+
+@njit(cache=True, error_model="numpy")
+def alpha_filter_omega(P_dd, omega_fast, omega_settled, sd_ref):
+    """Bandwidth of the alpha_d command filter scheduled on the lift residual's variance (R4a).
+
+    omega_settled + (omega_fast - omega_settled) min(1, P_dd/sd_ref^2): fast while the observer
+    still learns the lift (the transient of an off-trim start), slower once its 1-sigma is below
+    ``sd_ref``, where the altitude noise that alphadot_c carries to the elevator dominates.
+
+    Parameters
+    ----------
+    P_dd : float
+        The observer's variance of the lift residual (R3), (rad/s)^2.
+    omega_fast, omega_settled : float
+        Filter bandwidths at engagement and once learnt, rad/s.
+    sd_ref : float
+        1-sigma of the lift residual where the schedule starts to slow the filter, rad/s.
+
+    Returns
+    -------
+    float
+        The bandwidth, rad/s, between ``omega_settled`` and ``omega_fast``.
+    """
+    f = min(1.0, max(P_dd, 0.0) / (sd_ref * sd_ref))
+    return omega_settled + (omega_fast - omega_settled) * f
 
 
 #: Order of the observer's states in the covariance: y = h/V, gamma, theta = alpha + gamma,

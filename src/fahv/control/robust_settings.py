@@ -187,13 +187,18 @@ class CommandFilters:
 
     gamma_omega: float = 5.0    # rad/s; the feedback part of gamma_d only (the reference exact)
     gamma_zeta: float = 0.9     # well damped
-    alpha_omega: float = 9.0    # rad/s; smooths alpha_d: h noise reaches q through alphadot_c
+    alpha_omega: float = 9.0    # rad/s; alpha_d at engagement, while the lift is learnt (R4a)
     alpha_zeta: float = 0.9     # well damped
+    alpha_omega_settled: float = 4.0   # rad/s; once learnt: h noise reaches q via alphadot_c
+    alpha_sd_ref: float = 3e-4  # rad/s; lift-residual 1-sigma below which the filter slows (R4a)
     q_omega: float = 40.0       # rad/s; ~3 x k_q, below the second bending mode (54 rad/s)
     q_zeta: float = 0.9         # well damped
 
     def __post_init__(self) -> None:
         _check_fields("filters", self)
+        if self.alpha_omega_settled > self.alpha_omega:
+            raise ConfigError(f"key 'filters.alpha_omega_settled' = {self.alpha_omega_settled} "
+                              f"must not exceed 'alpha_omega' = {self.alpha_omega}")
 
 
 @dataclass(frozen=True)
