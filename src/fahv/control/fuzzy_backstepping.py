@@ -27,7 +27,7 @@ from fahv.control.observer import observer_derivatives
 from fahv.control.references import R_HD, R_HDOT_D, R_VD, R_VDOT_D
 from fahv.fuzzy.kernels import (METHOD_EIASC, METHOD_EKM, METHOD_EXACT, METHOD_KM,
                                 METHOD_NIE_TAN, METHOD_WU_MENDEL, it2_output,
-                                it2_work_size)
+                                it2_work_rows, it2_work_size)
 from fahv.fuzzy.shared import it2_output_shared3
 from fahv.vehicle.actuators import clip
 from fahv.vehicle.sensors import S_H, S_HDOT, S_Q, S_V
@@ -108,7 +108,11 @@ def _fuzzy_outputs(V, alpha_hat, gamma_hat, xc, pc, data, work):
     x3[2] = gamma_hat
     o = C_THETA
     w = 5 + 3 * M2 + M3
-    scratch = work[w:]
+    # the scratch as 2-D rows once for both calls (the wider system's), not reshaped per call
+    if it2_work_size(kinds2, rules2) > it2_work_size(kinds3, rules3):
+        scratch = it2_work_rows(kinds2, rules2, work[w:])
+    else:
+        scratch = it2_work_rows(kinds3, rules3, work[w:])
     y_V, y_gamma, y_alpha = it2_output_shared3(
         x2, kinds2, mf2, rules2, xc[o:o + M2], xc[o + M2:o + 2 * M2], xc[o + 2 * M2:o + 3 * M2],
         method, work[5:5 + M2], work[5 + M2:5 + 2 * M2], work[5 + 2 * M2:5 + 3 * M2], scratch)
