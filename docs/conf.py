@@ -72,15 +72,16 @@ API_MODULES: dict[str, list[str]] = {
     "fahv.fuzzy": ["sets", "system", "kernels"],
     "fahv.control": ["base", "fuzzy_backstepping", "references", "presets", "settings", "model",
                      "observer", "backstepping", "adaptive", "filters",
-                     "robust_settings", "robust_kernels", "robust"],
+                     "robust_settings", "robust_kernels", "robust", "state_feedback", "lqr"],
     "fahv.sim": ["scenario", "profiles", "requirements", "run", "loop", "stability",
-                 "results", "montecarlo", "linear"],
+                 "results", "montecarlo", "linear", "compare"],
     "fahv.noise": [],
     "fahv.reproduce": [],
     "fahv.realism": [],
     "fahv.plots": [],
     "fahv.config": [],
     "fahv.design_check": [],   # documented on docs/robust.md
+    "fahv.compare_report": [],
 }
 
 

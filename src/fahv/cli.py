@@ -526,8 +526,6 @@ def main() -> None:
     sys.exit(run())
 
 
-if __name__ == "__main__":  # pragma: no cover
-    main()
 
 
 @app.command("check-design")
@@ -613,3 +611,7 @@ def compare(
     _out.print(f"{len(names)} controllers, {runs} paired draws, {res.wall_time:.0f} s; ranking: "
                f"{', '.join(order)}; report: {out / 'report.md'}", markup=False, highlight=False,
                soft_wrap=True)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
