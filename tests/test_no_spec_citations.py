@@ -9,9 +9,6 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "src" / "fahv"
 DOCS = ROOT / "docs"
 
-# fuzzy/ and docs/fuzzy.md are being rewritten by another change that removes their citations;
-# include them here once it has landed.
-_EXCLUDED = (PACKAGE / "fuzzy", DOCS / "fuzzy.md")
 _SUFFIXES = {".py", ".toml", ".md", ".json", ".csv", ".txt", ".rst"}
 
 
@@ -19,8 +16,7 @@ def _files():
     for base in (PACKAGE, DOCS):
         for path in sorted(base.rglob("*")):
             if (path.is_file() and path.suffix in _SUFFIXES and "__pycache__" not in path.parts
-                    and "_build" not in path.parts
-                    and not any(path == e or e in path.parents for e in _EXCLUDED)):
+                    and "_build" not in path.parts):
                 yield path
 
 
@@ -29,7 +25,8 @@ def test_the_file_walk_covers_sources_data_and_docs():
     assert "src/fahv/plots.py" in names
     assert "src/fahv/data/scenarios/paper.toml" in names
     assert "docs/simulation.md" in names
-    assert not any(n.startswith("src/fahv/fuzzy/") for n in names)
+    assert "src/fahv/fuzzy/kernels.py" in names
+    assert "docs/fuzzy.md" in names
 
 
 def test_no_file_cites_spec():
