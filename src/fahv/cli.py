@@ -399,6 +399,7 @@ def montecarlo(
 ) -> None:
     """Monte Carlo robustness study over seeded coefficient draws (resumable, Dask optional)."""
     from fahv.config import ConfigError
+    from fahv.control.presets import block_preset
     from fahv.control.settings import load_controller
     from fahv.sim.montecarlo import (MAX_BATCH_SIZE, MAX_RUNS, check_scheduler, run_monte_carlo,
                                      write_report)
@@ -435,7 +436,8 @@ def montecarlo(
         sc = _scenario_with(load_scenario(scenario), duration=duration)
         kw = dict(uncertainty=uncertainty, seed=seed,
                   vehicle=load_parameters(params) if params else None,
-                  controller=load_controller(controller), scenario=sc, profile=profile,
+                  controller=block_preset(controller) or load_controller(controller),
+                  scenario=sc, profile=profile,
                   initial_offsets=offsets, random_theta0=random_theta0, batch_size=batch_size,
                   out_dir=out, scheduler=scheduler)
         run_monte_carlo(runs, dry_run=True, **kw)          # every input checked first
@@ -465,7 +467,7 @@ def realism(
 
     with _user_errors():
         try:
-            check_presets(preset)
+            check_presets(preset, allow_blocks=True)
         except ValueError as exc:
             raise _option("--preset", exc) from None
         sc = _scenario_with(paper_scenario(), duration=duration)

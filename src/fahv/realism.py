@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 from typing import Callable, Sequence
 
-from fahv.control.settings import controller_preset
+from fahv.control.settings import PRESETS, controller_preset
 from fahv.reproduce import PROVENANCE_TEXT, STUDY_CASES
 from fahv.sim.profiles import profile_preset
 from fahv.sim.requirements import (Requirements, all_met, check_requirements, default_requirements,
@@ -101,7 +101,7 @@ def _study(out, presets, cases, scenario, requirements, progress) -> dict:
     t0 = time.perf_counter()
     for element, desc, prof in realism_profiles():
         for preset in presets:
-            ctrl = controller_preset(preset)
+            ctrl = controller_preset(preset) if preset in PRESETS else preset   # a block preset
             for case in cases:
                 r = simulate(None, ctrl, base.replace(uncertainty=case, profile_overrides={}),
                              profile=prof, requirements=requirements)

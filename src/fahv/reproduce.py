@@ -121,13 +121,16 @@ def stale_patterns() -> tuple[str, ...]:
             "summary.json") + runs
 
 
-def check_presets(presets: Sequence[str]) -> list:
+def check_presets(presets: Sequence[str], allow_blocks: bool = False) -> list:
     """The settings of each preset, in order; every name checked before any run.
 
     Parameters
     ----------
     presets : sequence of str
         Controller preset names.
+    allow_blocks : bool
+        Also accept the presets of other controller blocks (``robust``, ``lqr-scheduled``, ...;
+        :func:`fahv.control.presets.block_preset_names`); their names are returned as they are.
 
     Raises
     ------
@@ -144,6 +147,16 @@ def check_presets(presets: Sequence[str]) -> list:
         if p in seen:
             raise ConfigError(f"--preset {p!r} is given twice; give each preset once")
         seen.add(p)
+    if allow_blocks:
+        from fahv.control.presets import block_preset_names
+        from fahv.control.settings import PRESETS
+
+        blocks = block_preset_names()
+        for p in presets:
+            if p not in PRESETS and p not in blocks:
+                raise ConfigError(f"unknown controller preset {p!r}; allowed: "
+                                  f"{list(PRESETS) + list(blocks)}")
+        return [controller_preset(p) if p in PRESETS else p for p in presets]
     return [controller_preset(p) for p in presets]
 
 

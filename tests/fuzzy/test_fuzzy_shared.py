@@ -66,3 +66,36 @@ def test_too_small_scratch_is_refused_with_its_size():
         K.it2_output(x, kinds, mf, rules, theta, K.METHOD_EXACT, phi, np.zeros(15 * 9))
     rows = K.it2_work_rows(kinds, rules, np.zeros(K.it2_work_size(kinds, rules)))
     assert rows.shape == (K.N_WORK_ROWS, 10)
+
+
+@pytest.mark.parametrize("n_sets", [2, 3, 4])
+def test_extended_firing_equals_firing_the_whole_input(n_sets):
+    """it2_fire on [V, alpha] then it2_fire_extended by gamma = it2_full on [V, alpha, gamma], bit
+    for bit, for every method, inputs far outside the sets included."""
+    ranges = [(7600.0, 9100.0), (-0.02, 0.08), (-0.03, 0.03)]
+    k2, m2, r2 = grid_system(ranges[:2], n_sets=n_sets, sigma_ratio=0.7).packed()
+    k3, m3, r3 = grid_system(ranges, n_sets=n_sets, sigma_ratio=0.7).packed()
+    assert K.is_grid_extension(k2, m2, r2, k3, m3, r3)
+    M3 = r3.shape[0]
+    rows = K.it2_work(k3, r3)
+    rng = np.random.default_rng(n_sets)
+    for method in range(K.N_METHODS):
+        for _ in range(100):
+            x = rng.uniform([5000.0, -0.6, -0.6], [12000.0, 0.6, 0.6])
+            theta = rng.normal(size=M3)
+            phi_ref, phi = np.zeros(M3), np.zeros(M3)
+            ref = K.it2_full(x, k3, m3, r3, theta, method, phi_ref, K.it2_work(k3, r3))
+            K.it2_fire(x[:2], k2, m2, r2, rows)
+            K.it2_fire_extended(x[2], k3, m3, r3, rows)
+            assert K.it2_reduce_fired(k3, r3, theta, method, phi, rows) == ref
+            assert np.array_equal(phi, phi_ref)
+
+
+def test_grid_extension_precondition():
+    ranges = [(7600.0, 9100.0), (-0.02, 0.08), (-0.03, 0.03)]
+    k2, m2, r2 = grid_system(ranges[:2], n_sets=3).packed()
+    k3, m3, r3 = grid_system(ranges, n_sets=3).packed()
+    other = grid_system([(7000.0, 9100.0), (-0.02, 0.08), (-0.03, 0.03)], n_sets=3).packed()
+    assert not K.is_grid_extension(k2, m2, r2, *other)          # different V sets
+    assert not K.is_grid_extension(k2, m2, r2, k3, m3, r3[::-1])  # not in C order
+    assert not K.is_grid_extension(k3, m3, r3, k2, m2, r2)      # one input fewer

@@ -54,3 +54,17 @@ def test_realism_study_short(tmp_path):
         assert f"| {element} |" in table
     rows = (tmp_path / "realism.csv").read_text().strip().splitlines()
     assert len(rows) == 1 + 8 * 3
+
+
+def test_montecarlo_and_realism_take_a_block_preset(tmp_path):
+    """The presets of other controller blocks (here ``robust``) work by name where a preset goes;
+    an unknown name lists them all."""
+    res = runner.invoke(app, ["montecarlo", "--controller", "robust", "--runs", "1",
+                              "--duration", "12", "--out", str(tmp_path / "mc")])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "mc" / "runs.csv").exists()
+    assert json.loads((tmp_path / "mc" / "study.json").read_text())  # the study record
+    res = runner.invoke(app, ["realism", "--preset", "robust", "--preset", "nope",
+                              "--out", str(tmp_path / "rl")])
+    assert res.exit_code == 2
+    assert "'nope'" in res.output and "'robust'" in res.output and "'lqr-scheduled'" in res.output

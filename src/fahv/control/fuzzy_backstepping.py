@@ -27,6 +27,7 @@ from fahv.control.observer import observer_derivatives
 from fahv.control.references import R_HD, R_HDOT_D, R_VD, R_VDOT_D
 from fahv.fuzzy.kernels import (METHOD_EIASC, METHOD_EKM, METHOD_EXACT, METHOD_KM,
                                 METHOD_NIE_TAN, METHOD_WU_MENDEL, it2_output,
+                                is_grid_extension, it2_fire_extended, it2_reduce_fired,
                                 it2_work_rows, it2_work_size)
 from fahv.fuzzy.shared import it2_output_shared3
 from fahv.vehicle.actuators import clip
@@ -62,7 +63,7 @@ PARAMETER_NAMES = (
     "prior_V", "prior_gamma", "prior_alpha", "prior_q",
     "hdot_sensor", "hdot_omega", "hdot_zeta",
     "gamma_omega", "gamma_zeta", "alpha_omega", "alpha_zeta", "q_omega", "q_zeta",
-    "phi_min", "phi_max", "de_min", "de_max",
+    "phi_min", "phi_max", "de_min", "de_max", "premise_extension",
 )
 (P_MODE_RESIDUAL, P_QUASI_STATIC, P_PASSES, P_METHOD,
  P_K_O, P_K_V, P_K_H, P_K_GAMMA, P_K_ALPHA, P_K_Q, P_KAPPA,
@@ -72,8 +73,8 @@ PARAMETER_NAMES = (
  P_PRIOR_V, P_PRIOR_GAMMA, P_PRIOR_ALPHA, P_PRIOR_Q,
  P_HDOT_SENSOR, P_HDOT_OMEGA, P_HDOT_ZETA,
  P_GAMMA_OMEGA, P_GAMMA_ZETA, P_ALPHA_OMEGA, P_ALPHA_ZETA, P_Q_OMEGA, P_Q_ZETA,
- P_PHI_MIN, P_PHI_MAX, P_DE_MIN, P_DE_MAX) = range(41)
-N_PARAMETERS = 41
+ P_PHI_MIN, P_PHI_MAX, P_DE_MIN, P_DE_MAX, P_PREMISE_EXTENSION) = range(42)
+N_PARAMETERS = 42
 
 METHODS = {"exact": METHOD_EXACT, "km": METHOD_KM, "ekm": METHOD_EKM, "eiasc": METHOD_EIASC,
            "nie-tan": METHOD_NIE_TAN, "wu-mendel": METHOD_WU_MENDEL}
@@ -93,7 +94,9 @@ def _fuzzy_outputs(V, alpha_hat, gamma_hat, xc, pc, data, work):
     x_q = [V, alpha_hat, gamma_hat]; regressors phi_k left in ``work[5:]``.
 
     The V, gamma and alpha systems share their premises: one firing, three type reductions
-    (:func:`fahv.fuzzy.shared.it2_output_shared3`, bit-identical to three separate evaluations).
+    (:func:`fahv.fuzzy.shared.it2_output_shared3`, bit-identical to three separate evaluations);
+    the q system's firing extends theirs by gamma_hat (:func:`fahv.fuzzy.kernels.it2_fire_extended`,
+    bit-identical too) when its V and alpha sets are theirs, as the settings build them.
     """
     _, kinds2, mf2, rules2, kinds3, mf3, rules3 = data
     M2 = rules2.shape[0]
@@ -116,8 +119,13 @@ def _fuzzy_outputs(V, alpha_hat, gamma_hat, xc, pc, data, work):
     y_V, y_gamma, y_alpha = it2_output_shared3(
         x2, kinds2, mf2, rules2, xc[o:o + M2], xc[o + M2:o + 2 * M2], xc[o + 2 * M2:o + 3 * M2],
         method, work[5:5 + M2], work[5 + M2:5 + 2 * M2], work[5 + 2 * M2:5 + 3 * M2], scratch)
-    y_q = it2_output(x3, kinds3, mf3, rules3, xc[o + 3 * M2:o + 3 * M2 + M3], method,
-                     work[5 + 3 * M2:w], scratch)
+    theta_q = xc[o + 3 * M2:o + 3 * M2 + M3]
+    if pc[P_PREMISE_EXTENSION] > 0.5:
+        # the firing of [V, alpha_hat] is still in the scratch: extend it by gamma_hat
+        it2_fire_extended(gamma_hat, kinds3, mf3, rules3, scratch)
+        y_q = it2_reduce_fired(kinds3, rules3, theta_q, method, work[5 + 3 * M2:w], scratch)[0]
+    else:
+        y_q = it2_output(x3, kinds3, mf3, rules3, theta_q, method, work[5 + 3 * M2:w], scratch)
     return y_V, y_gamma, y_alpha, y_q
 
 
@@ -366,6 +374,8 @@ class FuzzyBacksteppingController(ControllerBlock):
             "q_omega": f.q_omega, "q_zeta": f.q_zeta,
             "phi_min": envelope.phi_act_min, "phi_max": envelope.phi_act_max,
             "de_min": de_lo, "de_max": de_hi,
+            # x_q extends x_V by gamma_hat on the same sets: the q system's firing reuses theirs
+            "premise_extension": 1.0 if is_grid_extension(*self.premise_arrays()) else 0.0,
         }
         assert set(values) == set(PARAMETER_NAMES)
         return np.array([values[n] for n in PARAMETER_NAMES], dtype=float)

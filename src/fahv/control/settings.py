@@ -277,5 +277,12 @@ def load_controller(spec: str | Path) -> ControllerSettings:
     except (OSError, ValueError):
         exists = False
     if not exists:
-        raise ConfigError(f"controller {str(spec)!r} is neither a preset {list(PRESETS)} nor a file")
+        from fahv.control.presets import block_preset_names
+
+        blocks = block_preset_names()
+        hint = (f"; {str(spec)!r} is a controller-block preset, which simulate, compare and "
+                f"montecarlo accept by name" if str(spec) in blocks else
+                f" (other controller blocks: {list(blocks)})")
+        raise ConfigError(f"controller {str(spec)!r} is neither a preset {list(PRESETS)} nor a "
+                          f"file{hint}")
     return ControllerSettings.from_toml(path)

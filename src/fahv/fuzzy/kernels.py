@@ -73,7 +73,7 @@ __all__ = [
     "METHOD_EXACT", "METHOD_KM", "METHOD_EKM", "METHOD_EIASC", "METHOD_NIE_TAN",
     "METHOD_WU_MENDEL", "N_METHODS", "KIND_NONE", "KIND_UNCERTAIN_STD", "KIND_UNCERTAIN_MEAN",
     "KIND_TRAPEZOID", "N_MF_PARAMS", "N_WORK_ROWS", "SWITCH_NONE", "it2_work_size", "it2_work",
-    "it2_work_rows", "it2_fire", "it2_reduce_fired", "membership_grades",
+    "it2_work_rows", "it2_fire", "it2_fire_extended", "is_grid_extension", "it2_reduce_fired", "membership_grades",
     "firing_interval", "firing_interval_scaled", "type_reduce", "wu_mendel_bounds", "it2_output",
     "it2_full", "it2_output_batch", "it2_full_batch", "it2_full_batch_rows",
 ]
@@ -1566,6 +1566,107 @@ def it2_fire(x, kinds, mf, rules, work):
     w = _rows(work, _work_width(kinds.shape[0], kinds.shape[1], rules.shape[0]))
     iw = w.view(np.int64)
     return _firing_scaled_into(x, 0, kinds, mf, rules, w, _R_FL, _R_FH, iw, _R_ODO)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def it2_fire_extended(x_last, kinds, mf, rules, work):
+    """Extend the firing :func:`it2_fire` left in ``work`` by one more input, in place.
+
+    For a grid system whose first p - 1 inputs are those of the system just fired (the same sets,
+    its rules the full grid in C order) and whose last input is new, the rule products are the
+    earlier ones times the last input's grades: the p - 1 inputs' grades are not evaluated again.
+    The result is bit for bit that of :func:`it2_fire` on the whole input vector. The caller
+    checks the precondition once with :func:`is_grid_extension`; nothing is checked here.
+
+    Parameters
+    ----------
+    x_last : float
+        The value of the last input.
+    kinds, mf, rules : arrays
+        The packed p-input system.
+    work : float64 array
+        The scratch :func:`it2_fire` wrote for the (p - 1)-input system; it must be wide enough
+        for this one (:func:`it2_work_rows` of the wider system).
+
+    Returns
+    -------
+    log_scale : float
+        The common factor the last input adds (log of its largest upper grade).
+    """
+    M = rules.shape[0]
+    p = kinds.shape[0]
+    nmax = kinds.shape[1]
+    w = _rows(work, _work_width(p, nmax, M))
+    base = (p - 1) * nmax
+    m = -np.inf
+    n = 0
+    for j in range(nmax):
+        k = kinds[p - 1, j]
+        if k >= 0:
+            n += 1
+            a, b = _set_log_grades(kinds, mf, p - 1, j, x_last)
+            w[_R_GL, base + j] = a
+            w[_R_GU, base + j] = b
+            if b > m:
+                m = b
+    for j in range(n):
+        if m == -np.inf:
+            w[_R_GL, base + j] = 0.0
+            w[_R_GU, base + j] = 0.0
+        else:
+            w[_R_GL, base + j] = math.exp(w[_R_GL, base + j] - m)
+            w[_R_GU, base + j] = math.exp(w[_R_GU, base + j] - m)
+    # backwards, so that no earlier product is overwritten before it is read
+    for r in range(M // n - 1, -1, -1):
+        lo = w[_R_FL, r]
+        hi = w[_R_FH, r]
+        for c in range(n - 1, -1, -1):
+            w[_R_FL, r * n + c] = lo * w[_R_GL, base + c]
+            w[_R_FH, r * n + c] = hi * w[_R_GU, base + c]
+    return m
+
+
+def _is_c_grid(kinds, rules) -> bool:
+    """Whether every input's sets come first (padding last) and ``rules`` is their full grid in
+    C order (last input fastest), the order :func:`fahv.fuzzy.system.grid_system` builds."""
+    kinds = np.asarray(kinds)
+    rules = np.asarray(rules)
+    counts = []
+    for row in kinds:
+        n = int(np.sum(row >= 0))
+        if n == 0 or np.any(row[:n] < 0):
+            return False
+        counts.append(n)
+    grid = np.array(np.unravel_index(np.arange(int(np.prod(counts))), counts)).T
+    return rules.shape == grid.shape and bool(np.array_equal(rules, grid))
+
+
+def is_grid_extension(kinds_a, mf_a, rules_a, kinds_b, mf_b, rules_b) -> bool:
+    """Whether system b is system a with one more input (the precondition of
+    :func:`it2_fire_extended`).
+
+    True when both rule bases are full grids in C order, b's first inputs have exactly a's sets,
+    and b has one input more.
+
+    Parameters
+    ----------
+    kinds_a, mf_a, rules_a : arrays
+        The packed system fired first.
+    kinds_b, mf_b, rules_b : arrays
+        The packed system with one more input.
+
+    Returns
+    -------
+    bool
+    """
+    ka, kb = np.asarray(kinds_a), np.asarray(kinds_b)
+    ma, mb = np.asarray(mf_a), np.asarray(mf_b)
+    if kb.ndim != 2 or ka.ndim != 2 or kb.shape != (ka.shape[0] + 1, ka.shape[1]):
+        return False
+    if not (np.array_equal(kb[:-1], ka) and mb.shape[1:] == ma.shape[1:]
+            and np.array_equal(mb[:-1], ma)):
+        return False
+    return _is_c_grid(ka, rules_a) and _is_c_grid(kb, rules_b)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
