@@ -225,3 +225,23 @@ def test_alpha_filter_schedule_R4a_between_its_bandwidths():
     assert rk.alpha_filter_omega(0.25 * sd * sd, fast, settled, sd) == pytest.approx(
         settled + 0.25 * (fast - settled))
     assert rk.alpha_filter_omega(-1e-12, fast, settled, sd) == settled   # round-off below 0
+
+
+def test_predictor_gains_R12a_scheduled_and_damped():
+    """(R12a): the settled pair once the lift is learnt, ``factor`` x the bandwidth (beta x
+    factor^2) at or above sd_ref, by hand in between; the damping l/(2 sqrt(beta)) never moves."""
+    sd, l_q, beta_q, k = 3e-4, 10.0, 25.0, 2.0
+    assert rk.predictor_gains(0.0, sd, l_q, beta_q, k) == (l_q, beta_q)
+    assert rk.predictor_gains(-1e-12, sd, l_q, beta_q, k) == (l_q, beta_q)   # round-off below 0
+    l, b = rk.predictor_gains(4.0 * sd * sd, sd, l_q, beta_q, k)
+    assert (l, b) == (pytest.approx(20.0), pytest.approx(100.0))
+    l, b = rk.predictor_gains(0.5 * sd * sd, sd, l_q, beta_q, k)         # k = 1.5 by hand
+    assert (l, b) == (pytest.approx(15.0), pytest.approx(56.25))
+    for P in (0.0, 0.3 * sd * sd, sd * sd):
+        l, b = rk.predictor_gains(P, sd, l_q, beta_q, 3.0)
+        assert l / (2.0 * math.sqrt(b)) == pytest.approx(l_q / (2.0 * math.sqrt(beta_q)))
+    # factor 1: the schedule is off
+    assert rk.predictor_gains(sd * sd, sd, l_q, beta_q, 1.0) == (l_q, beta_q)
+    # the predictor-learning pair is the double pole -l/2 of s^2 + l s + beta (critically damped)
+    l, b = rk.predictor_gains(sd * sd, sd, l_q, beta_q, k)
+    assert np.allclose(np.roots([1.0, l, b]), [-l / 2.0, -l / 2.0], atol=1e-6)

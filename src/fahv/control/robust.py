@@ -37,6 +37,7 @@ from fahv.control.robust_kernels import (
     altitude_gain_factor,
     altitude_observer, compensation_derivative, dead_zone, governor_axis, lift_slope,
     limited_command_filter, notch_derivatives, notch_output, packed_index, pitch_rate_predictor,
+    predictor_gains,
     projected_law, riccati_derivative, thrust_lift, unpack_covariance, velocity_observer)
 from fahv.control.robust_settings import RobustSettings, load_robust
 from fahv.fuzzy.kernels import (METHOD_EIASC, METHOD_EKM, METHOD_EXACT, METHOD_KM,
@@ -90,7 +91,7 @@ PARAMETER_NAMES = (
     "gov_on", "gov_omega", "gov_zeta", "hdot_max", "hddot_max", "gov_tau", "phi_margin",
     "catch_h", "catch_V",
     "phi_min", "phi_max", "de_min", "de_max",
-    "alpha_omega_settled", "alpha_sd_ref",
+    "alpha_omega_settled", "alpha_sd_ref", "q_engage",
 )
 (P_QUASI_STATIC, P_PASSES, P_METHOD,
  P_K_H, P_K_GAMMA, P_K_ALPHA, P_K_Q, P_K_V, P_KAPPA, P_EB_V, P_EB_GAMMA, P_EB_ALPHA, P_EB_Q,
@@ -107,8 +108,8 @@ PARAMETER_NAMES = (
  P_GOV_ON, P_GOV_OMEGA, P_GOV_ZETA, P_HDOT_MAX, P_HDDOT_MAX, P_GOV_TAU, P_PHI_MARGIN,
  P_CATCH_H, P_CATCH_V,
  P_PHI_MIN, P_PHI_MAX, P_DE_MIN, P_DE_MAX,
- P_ALPHA_OMEGA_SETTLED, P_ALPHA_SD_REF) = range(77)
-N_PARAMETERS = 77
+ P_ALPHA_OMEGA_SETTLED, P_ALPHA_SD_REF, P_Q_ENGAGE) = range(78)
+N_PARAMETERS = 78
 assert len(PARAMETER_NAMES) == N_PARAMETERS and len(STATE_NAMES) == C_THETA
 
 METHODS = {"exact": METHOD_EXACT, "km": METHOD_KM, "ekm": METHOD_EKM, "eiasc": METHOD_EIASC,
@@ -364,20 +365,21 @@ def _compensation(xc, pc, V, G, g_q, g_V, o, dxc):
 
 
 @njit(cache=True, error_model="numpy")
-def _pitch_predictor(xc, q_f, F_hat_q, g_q, de_s, pc, dxc):
-    """Pitch-rate predictor (R12) into ``dxc``; returns its prediction error (rad/s)."""
+def _pitch_predictor(xc, q_f, F_hat_q, g_q, de_s, l_q, pc, dxc):
+    """Pitch-rate predictor (R12) with the injection ``l_q`` (R12a) into ``dxc``; returns its
+    prediction error (rad/s)."""
     e = (q_f - xc[C_B_HAT]) - xc[C_Q_HAT]
     dxc[C_Q_HAT], dxc[C_DE_M] = pitch_rate_predictor(xc[C_Q_HAT], xc[C_DE_M], e, F_hat_q, g_q,
-                                                     de_s, pc[P_L_Q], pc[P_W_DE])
+                                                     de_s, l_q, pc[P_W_DE])
     return e
 
 
 @njit(cache=True, error_model="numpy")
-def _adaptation(xc, work, pc, e_pred_V, e_pred_q, y_obs, L4, phi_s, g_V, M2, M3, dxc):
+def _adaptation(xc, work, pc, e_pred_V, e_pred_q, beta_q, y_obs, L4, phi_s, g_V, M2, M3, dxc):
     """Adaptive laws (R7)-(R8): theta_V and the thrust-effectiveness error c_hat on the velocity
     prediction error (R13) (one normalized regressor [phi_V, phi_s]), theta_gamma (the lift
     residual) on the altitude innovation with the observer's gain L4, theta_q (the moment
-    residual) on the pitch-rate prediction error (R12). Prediction errors measure the model's
+    residual) on the pitch-rate prediction error (R12) with the scheduled gain ``beta_q`` (R12a). Prediction errors measure the model's
     error, not a loop's lag behind a fast command."""
     o = C_THETA
     w = W_PHI
@@ -390,7 +392,7 @@ def _adaptation(xc, work, pc, e_pred_V, e_pred_q, y_obs, L4, phi_s, g_V, M2, M3,
     projected_law(xc[o + M2:o + 2 * M2], work[w + M2:w + 2 * M2], y_obs, L4, pc[P_SIGMA_GAMMA],
                   pc[P_BOUND_GAMMA], 0.0, dxc[o + M2:o + 2 * M2])
     projected_law(xc[o + 2 * M2:o + 2 * M2 + M3], work[w + 2 * M2:w + 2 * M2 + M3],
-                  dead_zone(e_pred_q, pc[P_DZ_Q]), pc[P_BETA_Q], pc[P_SIGMA_Q], pc[P_BOUND_Q], 0.0,
+                  dead_zone(e_pred_q, pc[P_DZ_Q]), beta_q, pc[P_SIGMA_Q], pc[P_BOUND_Q], 0.0,
                   dxc[o + 2 * M2:o + 2 * M2 + M3])
 
 
@@ -459,9 +461,12 @@ def robust_step(t, xc, y, r, pc, data, work, u, dxc, diag):
     dxc[C_V_HAT], dxc[C_PHI_M] = velocity_observer(
         V, xc[C_V_HAT], xc[C_PHI_M], o[O_F_HAT_V], g_V * (1.0 + xc[C_C_HAT]), phi_s, pc[P_L_V],
         pc[P_TAU_PHI])                                                                   # (R13)
+    l_q, beta_q = predictor_gains(xc[I_P_DD], pc[P_ALPHA_SD_REF], pc[P_L_Q], pc[P_BETA_Q],
+                                  pc[P_Q_ENGAGE])                                        # (R12a)
     e_pred_q = _pitch_predictor(xc, q_f, o[O_F_HAT_Q], g_q, clip(o[O_DE_0], pc[P_DE_MIN],
-                                                                   pc[P_DE_MAX]), pc, dxc)
-    _adaptation(xc, work, pc, V - xc[C_V_HAT], e_pred_q, y_obs, L4, phi_s, g_V, M2, M3, dxc)
+                                                                   pc[P_DE_MAX]), l_q, pc, dxc)
+    _adaptation(xc, work, pc, V - xc[C_V_HAT], e_pred_q, beta_q, y_obs, L4, phi_s, g_V, M2, M3,
+                dxc)
     if diag.shape[0] > 0:
         _write_diag(diag, xc, y[S_H] - xc[C_H_HAT], q_f, h_g, act_h, act_V, o, d_hat, G, g_q, g_V,
                     M2, M3)
@@ -567,6 +572,7 @@ class RobustController(ControllerBlock):
             "phi_min": envelope.phi_act_min, "phi_max": envelope.phi_act_max,
             "de_min": de_lo, "de_max": de_hi,
             "alpha_omega_settled": fl.alpha_omega_settled, "alpha_sd_ref": fl.alpha_sd_ref,
+            "q_engage": ob.pitch_rate_engagement,
         }
         assert set(values) == set(PARAMETER_NAMES)
         return np.array([values[n] for n in PARAMETER_NAMES], dtype=float)
@@ -647,7 +653,9 @@ class RobustController(ControllerBlock):
             out.extend(complex(v) for v in np.roots([1.0, 2.0 * z * w, w * w]))
         g = s.gains
         out.extend(complex(-k) for k in (g.k_h, g.k_gamma, g.k_alpha, g.k_q, g.k_V))
-        out.extend([complex(-s.observer.pitch_rate_gain), complex(-s.observer.elevator_bandwidth),
+        out.extend([complex(-s.observer.pitch_rate_gain),
+                    complex(-s.observer.pitch_rate_gain * s.observer.pitch_rate_engagement),
+                    complex(-s.observer.elevator_bandwidth),
                     complex(-s.observer.velocity_gain),
                     complex(-1.0 / s.observer.fuel_time_constant)])
         ob = s.observer   # the observer's fastest pole at engagement: the innovation of h_hat

@@ -21,7 +21,7 @@ __all__ = ["notch_output", "notch_derivatives", "lift_slope", "thrust_lift", "pa
            "unpack_covariance", "riccati_derivative", "altitude_observer", "limited_command_filter",
            "compensation_derivative", "governor_axis", "dead_zone", "projected_law",
            "altitude_gain_factor", "pitch_rate_predictor", "velocity_observer",
-           "alpha_filter_omega"]
+           "alpha_filter_omega", "predictor_gains"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -121,6 +121,37 @@ def alpha_filter_omega(P_dd, omega_fast, omega_settled, sd_ref):
     """
     f = min(1.0, max(P_dd, 0.0) / (sd_ref * sd_ref))
     return omega_settled + (omega_fast - omega_settled) * f
+
+
+@njit(cache=True, error_model="numpy")
+def predictor_gains(P_dd, sd_ref, l_q, beta_q, factor):
+    """Injection and learning gain of the pitch-rate predictor at engagement, equation (R12a).
+
+    With f = min(1, P_dd/sd_ref^2) the schedule fraction of (R4a), the predictor's bandwidth is
+    scaled by k = 1 + (factor - 1) f: l = k l_q and beta = k^2 beta_q, so the pair keeps its
+    damping (critically damped for beta_q = l_q^2/4) and the moment residual -- the truth's trim
+    moment at an off-trim start -- is found ``factor`` times faster while the observer still
+    learns the lift; once the lift is learnt the predictor is back at (l_q, beta_q).
+
+    Parameters
+    ----------
+    P_dd : float
+        The observer's variance of the lift residual (R3), (rad/s)^2.
+    sd_ref : float
+        1-sigma of the lift residual where the schedule starts to settle, rad/s.
+    l_q, beta_q : float
+        Settled injection (1/s) and learning gain ((rad/s^2)/(rad/s)/s) of (R12), (R8).
+    factor : float
+        Bandwidth factor at engagement (>= 1).
+
+    Returns
+    -------
+    (l, beta)
+        The scheduled injection and learning gain.
+    """
+    f = min(1.0, max(P_dd, 0.0) / (sd_ref * sd_ref))
+    k = 1.0 + (factor - 1.0) * f
+    return k * l_q, k * k * beta_q
 
 
 #: Order of the observer's states in the covariance: y = h/V, gamma, theta = alpha + gamma,

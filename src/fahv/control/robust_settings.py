@@ -93,19 +93,23 @@ class RobustObserver:
     initial_alpha_deg: float = 0.05   # deg: alpha_hat(0) is the nominal trim
     initial_lift: float = 3e-3        # rad/s: 1-sigma at engagement, ~70 % of g/V (direct lift)
     initial_bias_deg: float = 0.01    # deg/s: twice the gyro-bias class of the realistic profile
-    bias_bound_deg: float = 0.01      # deg/s: projection bound of b_hat, the same
+    bias_bound_deg: float = 0.007     # deg/s: projection bound of b_hat, 1.4 x the gyro's class
     initial_lift_slope: float = 0.1   # 1-sigma of the lift-slope error at engagement, fraction
     lift_slope_walk: float = 1e-3     # fraction per sqrt(s): the slope error is a constant
     lift_slope_bound: float = 0.6     # projection bound, fraction: twice the 30 % uncertainty
     estimate_lift_slope: bool = True  # adaptive lift slope in the observer and the laws
     estimate_bias: bool = True        # estimate the rate-gyro bias (a biased gyro drifts alpha)
     pitch_rate_gain: float = 10.0     # 1/s: injection l_q of the pitch-rate predictor (R12)
+    pitch_rate_engagement: float = 2.0   # x l_q while the lift is learnt: trim moment found (R12a)
     elevator_bandwidth: float = 30.0  # rad/s: servo and delay as one lag in the predictor
     velocity_gain: float = 10.0       # 1/s: injection l_V of the velocity predictor (R13)
     fuel_time_constant: float = 0.1   # s: fuel valve and feed line as one lag in the predictor
 
     def __post_init__(self) -> None:
         _check_fields("observer", self)
+        if self.pitch_rate_engagement < 1.0:
+            raise ConfigError(f"key 'observer.pitch_rate_engagement' = {self.pitch_rate_engagement}"
+                              " is outside the allowed range [1, inf)")
         rate = (self.initial_altitude / self.altitude_noise) ** 2 / self.sample_time
         # the covariance (R3) starts decaying at 2 x rate: RK4 at a 50 Hz flight computer is
         # stable while 2 x rate x 0.02 s < 2.8
