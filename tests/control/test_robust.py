@@ -40,6 +40,7 @@ def test_every_value_of_the_preset_file_has_a_comment():
     ({"gains__altitude_gain_max": 0.5}, "gains.altitude_gain_max"),
     ({"filters__alpha_omega_settled": 10.0}, "filters.alpha_omega_settled"),
     ({"observer__pitch_rate_engagement": 0.5}, "observer.pitch_rate_engagement"),
+    ({"observer__velocity_engagement": 0.9}, "observer.velocity_engagement"),
 ])
 def test_invalid_settings_name_the_key(change, key):
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
@@ -85,11 +86,13 @@ def test_controller_is_at_rest_at_a_level_trim():
     assert abs(dxc[1]) < 5e-6 and abs(dxc[C_ALPHA_HAT]) < 5e-6   # gamma_hat, alpha_hat, rad/s
 
 
-def test_pitch_predictor_engagement_schedule_in_the_kernel():
+@pytest.mark.parametrize("axis", ["q", "V"])
+def test_predictor_engagement_schedule_in_the_kernel(axis):
     """(R12a) in the kernel: while the lift is being learnt (P_dd above sd_ref^2) the predictor's
-    injection is factor x l_q and the moment residual learns factor^2 x faster; with the lift
+    injection is factor x l (l_q, l_V) and its residual learns factor^2 x faster; with the lift
     learnt (P_dd = 0) the factor has no effect."""
-    from fahv.control.robust import C_Q_HAT, C_THETA, I_P_DD, P_L_Q, P_Q_ENGAGE
+    from fahv.control.robust import (C_Q_HAT, C_THETA, C_V_HAT, I_P_DD, P_L_Q, P_L_V,
+                                     P_Q_ENGAGE, P_V_ENGAGE)
     from fahv.sim.loop import Z_CTRL
     from fahv.vehicle.sensors import N_SENSORS, true_signals
     sc = paper_scenario(commands__V_step=0.0, commands__h_step=0.0, duration=20.0)
@@ -99,22 +102,24 @@ def test_pitch_predictor_engagement_schedule_in_the_kernel():
     true_signals(run.z0[:11], y)
     r = np.array([y[0], 0.0, 0.0, y[1], 0.0, 0.0])
     work = np.zeros(int(run.blocks[4][12]))
-    e = 0.01                                    # rad/s prediction error, beyond the dead-zone
+    # a prediction error beyond the dead-zone: rad/s (q) or ft/s (V)
+    c_hat, c_y, p_l, p_k, e = ((C_Q_HAT, 2, P_L_Q, P_Q_ENGAGE, 0.01) if axis == "q" else
+                               (C_V_HAT, 0, P_L_V, P_V_ENGAGE, 0.5))
     out = {}
     for P_dd in (1e-5, 0.0):
         for k in (1.0, 2.0):
             xc = run.z0[Z_CTRL:].copy()
-            xc[C_Q_HAT] = y[2] - e
+            xc[c_hat] = y[c_y] - e
             xc[I_P_DD] = P_dd
             p = pc.copy()
-            p[P_Q_ENGAGE] = k
+            p[p_k] = k
             u, dxc, diag = np.zeros(2), np.zeros(xc.size), np.zeros(len(DIAG_NAMES))
             robust_step(0.0, xc, y, r, p, data, work, u, dxc, diag)
             out[P_dd, k] = dxc.copy()
     M2 = data[3].shape[0]
-    tq = slice(C_THETA + 2 * M2, None)
+    tq = slice(C_THETA + 2 * M2, None) if axis == "q" else slice(C_THETA, C_THETA + M2)
     fast, slow = out[1e-5, 2.0], out[1e-5, 1.0]
-    assert fast[C_Q_HAT] - slow[C_Q_HAT] == pytest.approx(pc[P_L_Q] * e, rel=1e-9)
+    assert fast[c_hat] - slow[c_hat] == pytest.approx(pc[p_l] * e, rel=1e-9)
     assert np.abs(slow[tq]).max() > 0.0
     assert np.allclose(fast[tq], 4.0 * slow[tq], rtol=1e-9, atol=0.0)
     assert np.array_equal(out[0.0, 2.0], out[0.0, 1.0])

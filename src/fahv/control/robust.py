@@ -91,7 +91,7 @@ PARAMETER_NAMES = (
     "gov_on", "gov_omega", "gov_zeta", "hdot_max", "hddot_max", "gov_tau", "phi_margin",
     "catch_h", "catch_V",
     "phi_min", "phi_max", "de_min", "de_max",
-    "alpha_omega_settled", "alpha_sd_ref", "q_engage",
+    "alpha_omega_settled", "alpha_sd_ref", "q_engage", "V_engage",
 )
 (P_QUASI_STATIC, P_PASSES, P_METHOD,
  P_K_H, P_K_GAMMA, P_K_ALPHA, P_K_Q, P_K_V, P_KAPPA, P_EB_V, P_EB_GAMMA, P_EB_ALPHA, P_EB_Q,
@@ -108,8 +108,8 @@ PARAMETER_NAMES = (
  P_GOV_ON, P_GOV_OMEGA, P_GOV_ZETA, P_HDOT_MAX, P_HDDOT_MAX, P_GOV_TAU, P_PHI_MARGIN,
  P_CATCH_H, P_CATCH_V,
  P_PHI_MIN, P_PHI_MAX, P_DE_MIN, P_DE_MAX,
- P_ALPHA_OMEGA_SETTLED, P_ALPHA_SD_REF, P_Q_ENGAGE) = range(78)
-N_PARAMETERS = 78
+ P_ALPHA_OMEGA_SETTLED, P_ALPHA_SD_REF, P_Q_ENGAGE, P_V_ENGAGE) = range(79)
+N_PARAMETERS = 79
 assert len(PARAMETER_NAMES) == N_PARAMETERS and len(STATE_NAMES) == C_THETA
 
 METHODS = {"exact": METHOD_EXACT, "km": METHOD_KM, "ekm": METHOD_EKM, "eiasc": METHOD_EIASC,
@@ -375,19 +375,21 @@ def _pitch_predictor(xc, q_f, F_hat_q, g_q, de_s, l_q, pc, dxc):
 
 
 @njit(cache=True, error_model="numpy")
-def _adaptation(xc, work, pc, e_pred_V, e_pred_q, beta_q, y_obs, L4, phi_s, g_V, M2, M3, dxc):
+def _adaptation(xc, work, pc, e_pred_V, beta_V, e_pred_q, beta_q, y_obs, L4, phi_s, g_V, M2, M3,
+                dxc):
     """Adaptive laws (R7)-(R8): theta_V and the thrust-effectiveness error c_hat on the velocity
     prediction error (R13) (one normalized regressor [phi_V, phi_s]), theta_gamma (the lift
     residual) on the altitude innovation with the observer's gain L4, theta_q (the moment
-    residual) on the pitch-rate prediction error (R12) with the scheduled gain ``beta_q`` (R12a). Prediction errors measure the model's
-    error, not a loop's lag behind a fast command."""
+    residual) on the pitch-rate prediction error (R12); ``beta_V``, ``beta_q`` the gains
+    scheduled by (R12a). Prediction errors measure the model's error, not a loop's lag behind a
+    fast command."""
     o = C_THETA
     w = W_PHI
     eV = dead_zone(e_pred_V, pc[P_DZ_V])
     extra = phi_s * phi_s if pc[P_C_MAX] > 0.0 else 0.0
-    n = projected_law(xc[o:o + M2], work[w:w + M2], eV, pc[P_BETA_V], pc[P_SIGMA_V],
+    n = projected_law(xc[o:o + M2], work[w:w + M2], eV, beta_V, pc[P_SIGMA_V],
                       pc[P_BOUND_V], extra, dxc[o:o + M2])
-    dc = pc[P_BETA_V] * eV * phi_s / (g_V * n) if extra > 0.0 else 0.0
+    dc = beta_V * eV * phi_s / (g_V * n) if extra > 0.0 else 0.0
     dxc[C_C_HAT] = _project(xc[C_C_HAT], pc[P_C_MAX], dc - pc[P_SIGMA_V] * xc[C_C_HAT])
     projected_law(xc[o + M2:o + 2 * M2], work[w + M2:w + 2 * M2], y_obs, L4, pc[P_SIGMA_GAMMA],
                   pc[P_BOUND_GAMMA], 0.0, dxc[o + M2:o + 2 * M2])
@@ -458,15 +460,17 @@ def robust_step(t, xc, y, r, pc, data, work, u, dxc, diag):
     _command_filters(xc, pc, o[O_GAMMA_D], o[O_GAMMA_REF], o[O_ALPHA_D], o[O_Q_D], dxc)
     _compensation(xc, pc, V, G, g_q, g_V, o, dxc)
     phi_s = clip(o[O_PHI_0], pc[P_PHI_MIN], pc[P_PHI_MAX])
+    l_V, beta_V = predictor_gains(xc[I_P_DD], pc[P_ALPHA_SD_REF], pc[P_L_V], pc[P_BETA_V],
+                                  pc[P_V_ENGAGE])                                        # (R12a)
     dxc[C_V_HAT], dxc[C_PHI_M] = velocity_observer(
-        V, xc[C_V_HAT], xc[C_PHI_M], o[O_F_HAT_V], g_V * (1.0 + xc[C_C_HAT]), phi_s, pc[P_L_V],
+        V, xc[C_V_HAT], xc[C_PHI_M], o[O_F_HAT_V], g_V * (1.0 + xc[C_C_HAT]), phi_s, l_V,
         pc[P_TAU_PHI])                                                                   # (R13)
     l_q, beta_q = predictor_gains(xc[I_P_DD], pc[P_ALPHA_SD_REF], pc[P_L_Q], pc[P_BETA_Q],
                                   pc[P_Q_ENGAGE])                                        # (R12a)
     e_pred_q = _pitch_predictor(xc, q_f, o[O_F_HAT_Q], g_q, clip(o[O_DE_0], pc[P_DE_MIN],
                                                                    pc[P_DE_MAX]), l_q, pc, dxc)
-    _adaptation(xc, work, pc, V - xc[C_V_HAT], e_pred_q, beta_q, y_obs, L4, phi_s, g_V, M2, M3,
-                dxc)
+    _adaptation(xc, work, pc, V - xc[C_V_HAT], beta_V, e_pred_q, beta_q, y_obs, L4, phi_s, g_V,
+                M2, M3, dxc)
     if diag.shape[0] > 0:
         _write_diag(diag, xc, y[S_H] - xc[C_H_HAT], q_f, h_g, act_h, act_V, o, d_hat, G, g_q, g_V,
                     M2, M3)
@@ -572,7 +576,7 @@ class RobustController(ControllerBlock):
             "phi_min": envelope.phi_act_min, "phi_max": envelope.phi_act_max,
             "de_min": de_lo, "de_max": de_hi,
             "alpha_omega_settled": fl.alpha_omega_settled, "alpha_sd_ref": fl.alpha_sd_ref,
-            "q_engage": ob.pitch_rate_engagement,
+            "q_engage": ob.pitch_rate_engagement, "V_engage": ob.velocity_engagement,
         }
         assert set(values) == set(PARAMETER_NAMES)
         return np.array([values[n] for n in PARAMETER_NAMES], dtype=float)
@@ -657,6 +661,7 @@ class RobustController(ControllerBlock):
                     complex(-s.observer.pitch_rate_gain * s.observer.pitch_rate_engagement),
                     complex(-s.observer.elevator_bandwidth),
                     complex(-s.observer.velocity_gain),
+                    complex(-s.observer.velocity_gain * s.observer.velocity_engagement),
                     complex(-1.0 / s.observer.fuel_time_constant)])
         ob = s.observer   # the observer's fastest pole at engagement: the innovation of h_hat
         out.append(complex(-(ob.initial_altitude / ob.altitude_noise) ** 2 / ob.sample_time))

@@ -103,13 +103,15 @@ class RobustObserver:
     pitch_rate_engagement: float = 2.0   # x l_q while the lift is learnt: trim moment found (R12a)
     elevator_bandwidth: float = 30.0  # rad/s: servo and delay as one lag in the predictor
     velocity_gain: float = 10.0       # 1/s: injection l_V of the velocity predictor (R13)
+    velocity_engagement: float = 2.0  # x l_V while the lift is learnt: start drag found (R12a)
     fuel_time_constant: float = 0.1   # s: fuel valve and feed line as one lag in the predictor
 
     def __post_init__(self) -> None:
         _check_fields("observer", self)
-        if self.pitch_rate_engagement < 1.0:
-            raise ConfigError(f"key 'observer.pitch_rate_engagement' = {self.pitch_rate_engagement}"
-                              " is outside the allowed range [1, inf)")
+        for key in ("pitch_rate_engagement", "velocity_engagement"):
+            if getattr(self, key) < 1.0:
+                raise ConfigError(f"key 'observer.{key}' = {getattr(self, key)} is outside the "
+                                  "allowed range [1, inf)")
         rate = (self.initial_altitude / self.altitude_noise) ** 2 / self.sample_time
         # the covariance (R3) starts decaying at 2 x rate: RK4 at a 50 Hz flight computer is
         # stable while 2 x rate x 0.02 s < 2.8
