@@ -7,7 +7,8 @@ with ``robust`` and, side by side, the paper's presets; (2) the manoeuvre librar
 ``--out`` (finished Monte Carlo batches are kept there: a second call resumes).
 
 Run: ``python examples/robust_study.py --runs 1000`` (about 40 minutes on 2 cores);
-``--runs 50 --skip-library`` for a quick look.
+``--runs 50 --skip-library`` for a quick look. Settings are tuned on development seeds
+(``--seed 11 --seed 12 --runs 200``), never on the reported seeds 1 and 2.
 """
 
 from __future__ import annotations
@@ -68,8 +69,35 @@ def library() -> list[dict]:
     return rows
 
 
+#: Bins of the truth model's level-trim elevator (deg), the larger of the start and the end.
+TRIM_BINS = ((-90.0, 10.0), (10.0, 13.0), (13.0, 16.0), (16.0, 90.0))
+
+
+def truth_trim_elevator(runs: int, seed: int) -> list[float]:
+    """The level-trim elevator (deg) of each draw's truth model, the larger of the paper
+    scenario's start (V0, h0) and end (V0 + V_step, h0 + h_step); NaN where it does not trim."""
+    from fahv.sim.montecarlo import MonteCarloStudy, draw_run
+    from fahv.sim.run import resolve_inputs
+    from fahv.vehicle.trim import trim_level
+
+    vehicle, ctrl, sc = resolve_inputs(None, "robust", None)
+    study = MonteCarloStudy(n_runs=runs, seed=seed)
+    ends = ((sc.initial_state.V, sc.initial_state.h),
+            (sc.initial_state.V + sc.commands.V_step, sc.initial_state.h + sc.commands.h_step))
+    out = []
+    for i in range(runs):
+        truth, _, _ = draw_run(study, i, vehicle, ctrl, sc, None)
+        try:
+            out.append(max(math.degrees(trim_level(V, h, truth).delta_e) for V, h in ends))
+        except Exception:        # no level trim of this truth model
+            out.append(math.nan)
+    return out
+
+
 def monte_carlo(runs: int, seeds, out: Path) -> list[dict]:
-    """Item 3: random30 with ``robust``, per profile and seed."""
+    """Item 3: random30 with ``robust``, per profile and seed, split by the sign of the net
+    direct lift and by the truth's trim elevator (:data:`TRIM_BINS`)."""
+    trims = {seed: truth_trim_elevator(runs, seed) for seed in seeds}
     rows = []
     for prof in PROFILES:
         for seed in seeds:
@@ -85,10 +113,17 @@ def monte_carlo(runs: int, seeds, out: Path) -> list[dict]:
                 split[label] = {"draws": len(sel), "lost": sum(r["status"] != "completed"
                                                                for r in sel),
                                 "success": float(np.mean([r["success"] for r in sel]))}
+            by_trim = {}
+            for lo, hi in TRIM_BINS:
+                sel = [r for r in recs if lo <= trims[seed][r["run"]] < hi]
+                by_trim[f"{lo:g} to {hi:g}"] = {
+                    "draws": len(sel), "lost": sum(r["status"] != "completed" for r in sel),
+                    "success": float(np.mean([r["success"] for r in sel])) if sel else math.nan}
             rows.append({"profile": prof, "seed": seed, "draws": len(recs), "lost": len(lost),
                          "lost_runs": [(r["run"], round(r["net_direct_lift"], 3), r["message"])
                                        for r in lost],
                          "success": res.success_rate, "failed": dict(fails), "split": split,
+                         "trim_elevator": by_trim,
                          "wall_s": time.perf_counter() - t0})
     return rows
 
@@ -107,15 +142,24 @@ def _md_cases(rows, with_preset: bool) -> str:
 
 
 def _md_mc(rows) -> str:
-    lines = ["| profile | seed | draws | lost | success | NDL > 0 (draws, success) | "
-             "NDL <= 0 (draws, success) | failing requirements (runs) |",
+    lines = ["| profile | seed | draws | lost | success | NDL > 0 (draws, success, lost) | "
+             "NDL <= 0 (draws, success, lost) | failing requirements (runs) |",
              "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         p, n = r["split"]["NDL > 0"], r["split"]["NDL <= 0"]
         fails = ", ".join(f"{k} {v}" for k, v in sorted(r["failed"].items(), key=lambda kv: -kv[1]))
         lines.append(f"| {r['profile']} | {r['seed']} | {r['draws']} | {r['lost']} | "
-                     f"{100 * r['success']:.1f} % | {p['draws']}, {100 * p['success']:.1f} % | "
-                     f"{n['draws']}, {100 * n['success']:.1f} % | {fails} |")
+                     f"{100 * r['success']:.1f} % | {p['draws']}, {100 * p['success']:.1f} %, "
+                     f"{p['lost']} | {n['draws']}, {100 * n['success']:.1f} %, {n['lost']} | "
+                     f"{fails} |")
+    bins = list(rows[0]["trim_elevator"]) if rows else []
+    lines += ["", "| truth trim elevator (deg) | " + " | ".join(
+        f"{r['profile']} seed {r['seed']}" for r in rows) + " |",
+        "|---|" + "---|" * len(rows)]
+    for b in bins:
+        cells = [r["trim_elevator"][b] for r in rows]
+        lines.append(f"| {b} | " + " | ".join(
+            f"{c['draws']}, {100 * c['success']:.1f} %, {c['lost']} lost" for c in cells) + " |")
     return "\n".join(lines) + "\n"
 
 
