@@ -147,6 +147,19 @@ def read_toml(path: str | Path, *, what: str = "file") -> dict[str, Any]:
     return data
 
 
+def existing_path(spec: str | Path) -> Path | None:
+    """``spec`` as a :class:`~pathlib.Path` if it names something that exists, else ``None``.
+
+    An empty name, and a name the operating system refuses (too long, a NUL byte), count as not
+    existing, so that a caller can say "neither a preset nor a file" instead of raising OSError.
+    """
+    try:
+        path = Path(spec)
+        return path if str(spec).strip() and path.exists() else None
+    except (OSError, ValueError):
+        return None
+
+
 def _is_real(value: Any) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, bool) \
         and type(value).__name__ != "bool_"

@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fahv.config import ConfigError, TomlConfig, check_choice, check_fields, check_int, check_range
+from fahv.config import (ConfigError, TomlConfig, check_choice, check_fields, check_int, check_range,
+                         existing_path)
 
 __all__ = [
     "Gains", "RobustTerms", "Adaptation", "FuzzyPremises", "Filters", "ControllerSettings",
@@ -271,12 +272,8 @@ def load_controller(spec: str | Path) -> ControllerSettings:
     if not isinstance(spec, (str, Path)):
         raise ConfigError(f"controller must be a preset name {list(PRESETS)} or a TOML file, got "
                           f"{type(spec).__name__}")
-    try:
-        path = Path(spec)
-        exists = bool(str(spec).strip()) and path.exists()
-    except (OSError, ValueError):
-        exists = False
-    if not exists:
+    path = existing_path(spec)
+    if path is None:
         from fahv.control.presets import block_preset_names
 
         blocks = block_preset_names()

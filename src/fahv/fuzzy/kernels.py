@@ -306,6 +306,40 @@ def membership_grades(x, kinds, mf, g_lo, g_hi):
 
 
 @_inline
+def _input_scaled_grades(kinds, mf, i, xi, w):
+    """Grades of input i at ``xi`` with its largest upper grade scaled to 1, into rows GL and GU.
+
+    Lower grade of set j at ``w[_R_GL, i*nmax + j]``, upper in row ``_R_GU``. Returns the log
+    scale removed (-inf when no set has a positive upper grade; the grades are then all 0).
+    """
+    nmax = kinds.shape[1]
+    base = i * nmax
+    m = -np.inf
+    for j in range(nmax):
+        k = kinds[i, j]
+        if k >= 0:
+            if k == KIND_TRAPEZOID:
+                a, b = _set_log_grades(kinds, mf, i, j, xi)
+            else:
+                a, b = _log_gauss(k, mf[i, j, 0], mf[i, j, 1], mf[i, j, 2], mf[i, j, 3], xi)
+            w[_R_GL, base + j] = a
+            w[_R_GU, base + j] = b
+            if b > m:
+                m = b
+    if m == -np.inf:
+        # No set of this input covers x (trapezoids): nothing fires.
+        for j in range(nmax):
+            w[_R_GL, base + j] = 0.0
+            w[_R_GU, base + j] = 0.0
+    else:
+        for j in range(nmax):
+            if kinds[i, j] >= 0:
+                w[_R_GL, base + j] = math.exp(w[_R_GL, base + j] - m)
+                w[_R_GU, base + j] = math.exp(w[_R_GU, base + j] - m)
+    return m
+
+
+@_inline
 def _scaled_grades(xv, xo, kinds, mf, w):
     """Grades with the largest upper grade of each input scaled to 1, into rows GL and GU of ``w``.
 
@@ -313,36 +347,9 @@ def _scaled_grades(xv, xo, kinds, mf, w):
     is ``xv[xo:xo + p]``. Returns the total log scale removed (-inf when some input has no set
     with a positive upper grade; its grades are then all 0).
     """
-    p = kinds.shape[0]
-    nmax = kinds.shape[1]
-    off = p * nmax
     log_scale = 0.0
-    for i in range(p):
-        m = -np.inf
-        base = i * nmax
-        xi = xv[xo + i]
-        for j in range(nmax):
-            k = kinds[i, j]
-            if k >= 0:
-                if k == KIND_TRAPEZOID:
-                    a, b = _set_log_grades(kinds, mf, i, j, xi)
-                else:
-                    a, b = _log_gauss(k, mf[i, j, 0], mf[i, j, 1], mf[i, j, 2], mf[i, j, 3], xi)
-                w[_R_GL, base + j] = a
-                w[_R_GU, base + j] = b
-                if b > m:
-                    m = b
-        if m == -np.inf:
-            # No set of this input covers x (trapezoids): nothing fires.
-            for j in range(nmax):
-                w[_R_GL, base + j] = 0.0
-                w[_R_GU, base + j] = 0.0
-        else:
-            for j in range(nmax):
-                if kinds[i, j] >= 0:
-                    w[_R_GL, base + j] = math.exp(w[_R_GL, base + j] - m)
-                    w[_R_GU, base + j] = math.exp(w[_R_GU, base + j] - m)
-        log_scale += m
+    for i in range(kinds.shape[0]):
+        log_scale += _input_scaled_grades(kinds, mf, i, xv[xo + i], w)
     return log_scale
 
 
@@ -1316,9 +1323,14 @@ def _finish_wu_mendel(M, w, ts, ls, us, iw, order, phi, po):
     return y, y_l, y_r
 
 
-@_inline
+@_helper
 def _reduce_prepared(M, w, ts, ls, us, sfx, iw, order, method, degenerate, phi, po):
-    """Type reduction of gathered data; returns (y, y_l, y_r, k_l, k_r)."""
+    """Type reduction of gathered data; returns (y, y_l, y_r, k_l, k_r).
+
+    A real call, not inlined: it holds every method's switch-point search, and inlining it into
+    each public kernel and controller made each of them take a minute to compile. The hot path
+    (the exact method with distinct consequents) does not come here.
+    """
     if method == METHOD_NIE_TAN:
         y = _finish_nie_tan(M, w, ts, ls, us, iw, order, phi, po)
         return y, y, y, SWITCH_NONE, SWITCH_NONE
@@ -1372,8 +1384,13 @@ def _reduce(M, w, fl, fh, ts, ls, us, sfx, iw, order, method, phi, po, te):
     else:
         _gather(M, w, fl, fh, ls, us, iw, order)
         degenerate = _fix_degenerate(M, w, ls, us)
-        y, yl, yr, kl, kr = _reduce_prepared(M, w, ts, ls, us, sfx, iw, order, method,
-                                             degenerate, phi, po)
+        if method == METHOD_NIE_TAN:
+            # inline: the cheapest method would pay a call's fixed cost in full
+            y = _finish_nie_tan(M, w, ts, ls, us, iw, order, phi, po)
+            yl, yr, kl, kr = y, y, SWITCH_NONE, SWITCH_NONE
+        else:
+            y, yl, yr, kl, kr = _reduce_prepared(M, w, ts, ls, us, sfx, iw, order, method,
+                                                 degenerate, phi, po)
     if te != 0:
         y = math.ldexp(y, te)
         yl = math.ldexp(yl, te)
@@ -1597,25 +1614,12 @@ def it2_fire_extended(x_last, kinds, mf, rules, work):
     p = kinds.shape[0]
     nmax = kinds.shape[1]
     w = _rows(work, _work_width(p, nmax, M))
-    base = (p - 1) * nmax
-    m = -np.inf
+    m = _input_scaled_grades(kinds, mf, p - 1, x_last, w)
     n = 0
     for j in range(nmax):
-        k = kinds[p - 1, j]
-        if k >= 0:
+        if kinds[p - 1, j] >= 0:
             n += 1
-            a, b = _set_log_grades(kinds, mf, p - 1, j, x_last)
-            w[_R_GL, base + j] = a
-            w[_R_GU, base + j] = b
-            if b > m:
-                m = b
-    for j in range(n):
-        if m == -np.inf:
-            w[_R_GL, base + j] = 0.0
-            w[_R_GU, base + j] = 0.0
-        else:
-            w[_R_GL, base + j] = math.exp(w[_R_GL, base + j] - m)
-            w[_R_GU, base + j] = math.exp(w[_R_GU, base + j] - m)
+    base = (p - 1) * nmax
     # backwards, so that no earlier product is overwritten before it is read
     for r in range(M // n - 1, -1, -1):
         lo = w[_R_FL, r]

@@ -29,7 +29,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from fahv.config import (ConfigError, TomlConfig, check_choice, check_fields, check_range,
-                         from_mapping, show, to_mapping)
+                         existing_path, from_mapping, show, to_mapping)
 from fahv.vehicle.actuators import ACTUATOR_PARAMETER_NAMES, N_ACTUATOR_PARAMETERS
 from fahv.vehicle.disturbances import GUST_KINDS, GUST_PARAMETER_NAMES, N_GUST_PARAMETERS
 from fahv.vehicle.sensors import N_SENSOR_PARAMETERS, N_SENSORS, SENSOR_NAMES
@@ -433,12 +433,8 @@ def load_profile(spec: "str | Path | RealismProfile | None") -> RealismProfile:
     if not isinstance(spec, (str, Path)):
         raise ConfigError(f"realism profile must be a name {list(PROFILES)}, a TOML file or a "
                           f"RealismProfile, got {type(spec).__name__}")
-    try:
-        path = Path(spec)
-        exists = bool(str(spec).strip()) and path.exists()
-    except (OSError, ValueError):
-        exists = False
-    if not exists:
+    path = existing_path(spec)
+    if path is None:
         raise ConfigError(f"realism profile {str(spec)!r} is neither a shipped profile "
                           f"{list(PROFILES)} nor a file")
     return RealismProfile.from_toml(path)

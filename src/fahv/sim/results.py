@@ -264,6 +264,21 @@ def _temp_beside(path: Path, suffix: str = "") -> str:
 
 
 @contextlib.contextmanager
+def _removed_on_error(tmp: str, path: Path):
+    """Remove the temporary file ``tmp`` if the block fails; an OSError names ``path``."""
+    try:
+        yield
+    except OSError as exc:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise _named(exc, path) from None
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+@contextlib.contextmanager
 def atomic_write(path: str | Path, mode: str = "wb"):
     """Open a temporary file beside ``path`` and rename it to ``path`` only on success.
 
@@ -276,21 +291,13 @@ def atomic_write(path: str | Path, mode: str = "wb"):
     """
     path = Path(path)
     tmp = _temp_beside(path)
-    try:
+    with _removed_on_error(tmp, path):
         with open(tmp, mode) as fh:
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
         _fsync_dir(path.parent)
-    except OSError as exc:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise _named(exc, path) from None
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
 
 
 def atomic_write_via(path: str | Path, writer: Callable[[str], Any]) -> None:
@@ -305,20 +312,12 @@ def atomic_write_via(path: str | Path, writer: Callable[[str], Any]) -> None:
     """
     path = Path(path)
     tmp = _temp_beside(path, path.suffix)
-    try:
+    with _removed_on_error(tmp, path):
         writer(tmp)
         os.chmod(tmp, file_mode())
         _fsync_file(tmp)
         os.replace(tmp, path)
         _fsync_dir(path.parent)
-    except OSError as exc:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise _named(exc, path) from None
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
 
 
 class FileGroup:
