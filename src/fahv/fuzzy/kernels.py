@@ -306,40 +306,6 @@ def membership_grades(x, kinds, mf, g_lo, g_hi):
 
 
 @_inline
-def _input_scaled_grades(kinds, mf, i, xi, w):
-    """Grades of input i at ``xi`` with its largest upper grade scaled to 1, into rows GL and GU.
-
-    Lower grade of set j at ``w[_R_GL, i*nmax + j]``, upper in row ``_R_GU``. Returns the log
-    scale removed (-inf when no set has a positive upper grade; the grades are then all 0).
-    """
-    nmax = kinds.shape[1]
-    base = i * nmax
-    m = -np.inf
-    for j in range(nmax):
-        k = kinds[i, j]
-        if k >= 0:
-            if k == KIND_TRAPEZOID:
-                a, b = _set_log_grades(kinds, mf, i, j, xi)
-            else:
-                a, b = _log_gauss(k, mf[i, j, 0], mf[i, j, 1], mf[i, j, 2], mf[i, j, 3], xi)
-            w[_R_GL, base + j] = a
-            w[_R_GU, base + j] = b
-            if b > m:
-                m = b
-    if m == -np.inf:
-        # No set of this input covers x (trapezoids): nothing fires.
-        for j in range(nmax):
-            w[_R_GL, base + j] = 0.0
-            w[_R_GU, base + j] = 0.0
-    else:
-        for j in range(nmax):
-            if kinds[i, j] >= 0:
-                w[_R_GL, base + j] = math.exp(w[_R_GL, base + j] - m)
-                w[_R_GU, base + j] = math.exp(w[_R_GU, base + j] - m)
-    return m
-
-
-@_inline
 def _scaled_grades(xv, xo, kinds, mf, w):
     """Grades with the largest upper grade of each input scaled to 1, into rows GL and GU of ``w``.
 
@@ -347,9 +313,36 @@ def _scaled_grades(xv, xo, kinds, mf, w):
     is ``xv[xo:xo + p]``. Returns the total log scale removed (-inf when some input has no set
     with a positive upper grade; its grades are then all 0).
     """
+    p = kinds.shape[0]
+    nmax = kinds.shape[1]
+    off = p * nmax
     log_scale = 0.0
-    for i in range(kinds.shape[0]):
-        log_scale += _input_scaled_grades(kinds, mf, i, xv[xo + i], w)
+    for i in range(p):
+        m = -np.inf
+        base = i * nmax
+        xi = xv[xo + i]
+        for j in range(nmax):
+            k = kinds[i, j]
+            if k >= 0:
+                if k == KIND_TRAPEZOID:
+                    a, b = _set_log_grades(kinds, mf, i, j, xi)
+                else:
+                    a, b = _log_gauss(k, mf[i, j, 0], mf[i, j, 1], mf[i, j, 2], mf[i, j, 3], xi)
+                w[_R_GL, base + j] = a
+                w[_R_GU, base + j] = b
+                if b > m:
+                    m = b
+        if m == -np.inf:
+            # No set of this input covers x (trapezoids): nothing fires.
+            for j in range(nmax):
+                w[_R_GL, base + j] = 0.0
+                w[_R_GU, base + j] = 0.0
+        else:
+            for j in range(nmax):
+                if kinds[i, j] >= 0:
+                    w[_R_GL, base + j] = math.exp(w[_R_GL, base + j] - m)
+                    w[_R_GU, base + j] = math.exp(w[_R_GU, base + j] - m)
+        log_scale += m
     return log_scale
 
 
@@ -1329,7 +1322,7 @@ def _reduce_prepared(M, w, ts, ls, us, sfx, iw, order, method, degenerate, phi, 
 
     A real call, not inlined: it holds every method's switch-point search, and inlining it into
     each public kernel and controller made each of them take a minute to compile. The hot path
-    (the exact method with distinct consequents) does not come here.
+    (the exact method with distinct consequents) and Nie-Tan do not come here.
     """
     if method == METHOD_NIE_TAN:
         y = _finish_nie_tan(M, w, ts, ls, us, iw, order, phi, po)
@@ -1614,12 +1607,27 @@ def it2_fire_extended(x_last, kinds, mf, rules, work):
     p = kinds.shape[0]
     nmax = kinds.shape[1]
     w = _rows(work, _work_width(p, nmax, M))
-    m = _input_scaled_grades(kinds, mf, p - 1, x_last, w)
+    # The scaling of _scaled_grades for the last input, written out: a helper shared by both
+    # (inlined per input) made the batch kernels up to 20 % slower (bench_fuzzy, 9 rules).
+    base = (p - 1) * nmax
+    m = -np.inf
     n = 0
     for j in range(nmax):
-        if kinds[p - 1, j] >= 0:
+        k = kinds[p - 1, j]
+        if k >= 0:
             n += 1
-    base = (p - 1) * nmax
+            a, b = _set_log_grades(kinds, mf, p - 1, j, x_last)
+            w[_R_GL, base + j] = a
+            w[_R_GU, base + j] = b
+            if b > m:
+                m = b
+    for j in range(n):
+        if m == -np.inf:
+            w[_R_GL, base + j] = 0.0
+            w[_R_GU, base + j] = 0.0
+        else:
+            w[_R_GL, base + j] = math.exp(w[_R_GL, base + j] - m)
+            w[_R_GU, base + j] = math.exp(w[_R_GU, base + j] - m)
     # backwards, so that no earlier product is overwritten before it is read
     for r in range(M // n - 1, -1, -1):
         lo = w[_R_FL, r]
