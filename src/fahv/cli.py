@@ -190,7 +190,8 @@ def _loop_cached(kernel) -> bool:
 
 
 #: Printed before the first run when the compiled loop is not cached yet.
-COMPILE_MESSAGE = "compiling the simulation kernels (first use, about a minute)..."
+COMPILE_MESSAGE = ("compiling the simulation kernels (first use, a few minutes; later runs load them "
+                   "from the cache)...")
 
 
 def _announce_compile(controllers) -> None:
