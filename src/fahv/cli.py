@@ -190,8 +190,7 @@ def _loop_cached(kernel) -> bool:
 
 
 #: Printed before the first run when the compiled loop is not cached yet.
-COMPILE_MESSAGE = ("compiling the simulation kernels (first use, a few minutes; later runs load them "
-                   "from the cache)...")
+COMPILE_MESSAGE = "compiling the simulation kernels (first use, a few minutes)..."
 
 
 def _announce_compile(controllers) -> None:

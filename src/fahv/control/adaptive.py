@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
+
 from numba import njit
 
-__all__ = ["adaptive_law"]
+__all__ = ["adaptive_law", "weight_norm"]
 
 
 @njit(cache=True)
@@ -17,3 +19,12 @@ def adaptive_law(theta, phi, e, beta, sigma, theta_prior, dtheta):
     be = beta * e
     for i in range(theta.shape[0]):
         dtheta[i] = be * phi[i] - sigma * (theta[i] - theta_prior)
+
+
+@njit(cache=True, inline="always")
+def weight_norm(v):
+    """Euclidean norm of a weight vector (the ||theta_k|| diagnostics of the controllers)."""
+    s = 0.0
+    for i in range(v.shape[0]):
+        s += v[i] * v[i]
+    return math.sqrt(s)

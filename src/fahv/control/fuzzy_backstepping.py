@@ -10,13 +10,11 @@ theta_V, theta_gamma, theta_alpha (M2 each) and theta_q (M3).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
 from fahv.config import to_mapping
-from fahv.control.adaptive import adaptive_law
+from fahv.control.adaptive import adaptive_law, weight_norm
 from fahv.control.backstepping import (alpha_virtual, elevator_law, gamma_virtual, q_virtual,
                                        velocity_law)
 from fahv.control.base import ControllerArrays, ControllerBlock
@@ -25,11 +23,10 @@ from fahv.control.model import (control_gains_at, dynamic_pressure_area, model_c
                                 model_from_coefficients)
 from fahv.control.observer import observer_derivatives
 from fahv.control.references import R_HD, R_HDOT_D, R_VD, R_VDOT_D
-from fahv.fuzzy.kernels import (METHOD_EIASC, METHOD_EKM, METHOD_EXACT, METHOD_KM,
-                                METHOD_NIE_TAN, METHOD_WU_MENDEL, it2_output,
-                                is_grid_extension, it2_fire_extended, it2_reduce_fired,
-                                it2_work_rows, it2_work_size)
+from fahv.fuzzy.kernels import (is_grid_extension, it2_fire_extended, it2_output,
+                                it2_reduce_fired, it2_work_rows, it2_work_size)
 from fahv.fuzzy.shared import it2_output_shared3
+from fahv.fuzzy.system import method_code
 from fahv.vehicle.actuators import clip
 from fahv.vehicle.sensors import S_H, S_HDOT, S_Q, S_V
 
@@ -75,17 +72,6 @@ PARAMETER_NAMES = (
  P_GAMMA_OMEGA, P_GAMMA_ZETA, P_ALPHA_OMEGA, P_ALPHA_ZETA, P_Q_OMEGA, P_Q_ZETA,
  P_PHI_MIN, P_PHI_MAX, P_DE_MIN, P_DE_MAX, P_PREMISE_EXTENSION) = range(42)
 N_PARAMETERS = 42
-
-METHODS = {"exact": METHOD_EXACT, "km": METHOD_KM, "ekm": METHOD_EKM, "eiasc": METHOD_EIASC,
-           "nie-tan": METHOD_NIE_TAN, "wu-mendel": METHOD_WU_MENDEL}
-
-
-@njit(cache=True, inline="always")
-def _norm(v):
-    s = 0.0
-    for i in range(v.shape[0]):
-        s += v[i] * v[i]
-    return math.sqrt(s)
 
 
 @njit(cache=True, inline="always")
@@ -271,10 +257,10 @@ def fuzzy_backstepping_step(t, xc, y, r, pc, data, work, u, dxc, diag):
         diag[D_G_V] = g_V
         diag[D_G_GAMMA] = g_gamma
         diag[D_G_Q] = g_q
-        diag[D_THETA_NORM_V] = _norm(xc[o:o + M2])
-        diag[D_THETA_NORM_GAMMA] = _norm(xc[o + M2:o + 2 * M2])
-        diag[D_THETA_NORM_ALPHA] = _norm(xc[o + 2 * M2:o + 3 * M2])
-        diag[D_THETA_NORM_Q] = _norm(xc[o + 3 * M2:o + 3 * M2 + M3])
+        diag[D_THETA_NORM_V] = weight_norm(xc[o:o + M2])
+        diag[D_THETA_NORM_GAMMA] = weight_norm(xc[o + M2:o + 2 * M2])
+        diag[D_THETA_NORM_ALPHA] = weight_norm(xc[o + 2 * M2:o + 3 * M2])
+        diag[D_THETA_NORM_Q] = weight_norm(xc[o + 3 * M2:o + 3 * M2 + M3])
         diag[D_ETA1_QS] = e0
         diag[D_ETA2_QS] = e1
         diag[D_ETA3_QS] = e2
@@ -356,7 +342,7 @@ class FuzzyBacksteppingController(ControllerBlock):
             "mode_residual": 1.0 if s.mode == "residual" else 0.0,
             "quasi_static": 1.0 if s.quasi_static_bending else 0.0,
             "passes": float(s.fixed_point_passes),
-            "method": float(METHODS[s.fuzzy.type_reduction]),
+            "method": float(method_code(s.fuzzy.type_reduction)),
             "k_o": g.k_o, "k_V": g.k_V, "k_h": g.k_h, "k_gamma": g.k_gamma, "k_alpha": g.k_alpha,
             "k_q": g.k_q, "kappa": g.kappa,
             "eb_V": rb.eb_V, "eb_gamma": rb.eb_gamma, "eb_alpha": rb.eb_alpha, "eb_q": rb.eb_q,

@@ -40,8 +40,9 @@ from fahv.control.robust_kernels import (
     predictor_gains,
     projected_law, riccati_derivative, thrust_lift, unpack_covariance, velocity_observer)
 from fahv.control.robust_settings import RobustSettings, load_robust
-from fahv.fuzzy.kernels import (METHOD_EIASC, METHOD_EKM, METHOD_EXACT, METHOD_KM,
-                                METHOD_NIE_TAN, METHOD_WU_MENDEL, it2_output, it2_work_size)
+from fahv.control.adaptive import weight_norm
+from fahv.fuzzy.kernels import it2_output, it2_work_size
+from fahv.fuzzy.system import method_code
 from fahv.vehicle.actuators import clip
 from fahv.vehicle.parameters import I_M
 from fahv.vehicle.sensors import S_H, S_Q, S_V
@@ -112,21 +113,10 @@ PARAMETER_NAMES = (
 N_PARAMETERS = 79
 assert len(PARAMETER_NAMES) == N_PARAMETERS and len(STATE_NAMES) == C_THETA
 
-METHODS = {"exact": METHOD_EXACT, "km": METHOD_KM, "ekm": METHOD_EKM, "eiasc": METHOD_EIASC,
-           "nie-tan": METHOD_NIE_TAN, "wu-mendel": METHOD_WU_MENDEL}
-
 #: Scratch layout: the covariance and a product (6 x 6 each), premises x2 (2), x3 (3), the
 #: regressors phi_V, phi_gamma (M2 each), phi_q, the fuzzy kernel's scratch; the law outputs at the
 #: end.
 W_P, W_AP, W_X2, W_X3, W_PHI = 0, 36, 72, 74, 77
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _norm(v):
-    s = 0.0
-    for i in range(v.shape[0]):
-        s += v[i] * v[i]
-    return math.sqrt(s)
 
 
 @njit(cache=True, error_model="numpy")
@@ -424,9 +414,9 @@ def _write_diag(diag, xc, e_obs, q_f, h_g, act_h, act_V, o, d_hat, G, g_q, g_V, 
     diag[D_G_Q] = g_q
     diag[D_G_V] = g_V
     c = C_THETA
-    diag[D_THETA_NORM_V] = _norm(xc[c:c + M2])
-    diag[D_THETA_NORM_GAMMA] = _norm(xc[c + M2:c + 2 * M2])
-    diag[D_THETA_NORM_Q] = _norm(xc[c + 2 * M2:c + 2 * M2 + M3])
+    diag[D_THETA_NORM_V] = weight_norm(xc[c:c + M2])
+    diag[D_THETA_NORM_GAMMA] = weight_norm(xc[c + M2:c + 2 * M2])
+    diag[D_THETA_NORM_Q] = weight_norm(xc[c + 2 * M2:c + 2 * M2 + M3])
 
 
 @njit(cache=True, error_model="numpy")
@@ -541,7 +531,7 @@ class RobustController(ControllerBlock):
         rad = math.radians
         values = {
             "quasi_static": float(s.quasi_static_bending), "passes": float(s.fixed_point_passes),
-            "method": float(METHODS[s.fuzzy.type_reduction]),
+            "method": float(method_code(s.fuzzy.type_reduction)),
             "k_h": g.k_h, "k_gamma": g.k_gamma, "k_alpha": g.k_alpha, "k_q": g.k_q, "k_V": g.k_V,
             "kappa": g.kappa, "eb_V": g.eb_V, "eb_gamma": g.eb_gamma, "eb_alpha": g.eb_alpha,
             "eb_q": g.eb_q, "V_bar": g.V_bar, "n_sigma": g.n_sigma,
