@@ -378,8 +378,9 @@ def check_range(name: str, value: float, lo: float | None = None, hi: float | No
     bad = (lo is not None and (v <= lo if lo_open else v < lo)) or (
         hi is not None and (v >= hi if hi_open else v > hi))
     if bad:
-        left = "(" if lo_open else "["
-        right = ")" if hi_open else "]"
+        # an infinite bound is never allowed (the value must be finite): open bracket
+        left = "(" if lo_open or lo is None else "["
+        right = ")" if hi_open or hi is None else "]"
         lo_s = "-inf" if lo is None else f"{lo:g}"
         hi_s = "inf" if hi is None else f"{hi:g}"
         raise ConfigError(f"key '{name}' = {show(value)}{u} is outside the allowed range "

@@ -21,7 +21,7 @@ __all__ = ["notch_output", "notch_derivatives", "lift_slope", "thrust_lift", "pa
            "unpack_covariance", "riccati_derivative", "altitude_observer", "limited_command_filter",
            "compensation_derivative", "governor_axis", "dead_zone", "projected_law",
            "altitude_gain_factor", "pitch_rate_predictor", "velocity_observer",
-           "alpha_filter_omega", "predictor_gains"]
+           "alpha_filter_omega", "predictor_gains", "learning_fraction"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -97,6 +97,15 @@ def limited_command_filter(x, xdot, u, omega, zeta, lo, hi, rate_max):
     return xdot, 2.0 * zeta * omega * (v - xdot)
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def learning_fraction(P_dd, sd_ref):
+    """min(1, P_dd/sd_ref^2): 1 while the observer still learns the lift, 0 once it is learnt.
+
+    The schedule fraction of (R4a) and (R12a); a round-off negative variance counts as 0.
+    """
+    return min(1.0, max(P_dd, 0.0) / (sd_ref * sd_ref))
+
+
 @njit(cache=True, error_model="numpy")
 def alpha_filter_omega(P_dd, omega_fast, omega_settled, sd_ref):
     """Bandwidth of the alpha_d command filter scheduled on the lift residual's variance (R4a).
@@ -119,19 +128,19 @@ def alpha_filter_omega(P_dd, omega_fast, omega_settled, sd_ref):
     float
         The bandwidth, rad/s, between ``omega_settled`` and ``omega_fast``.
     """
-    f = min(1.0, max(P_dd, 0.0) / (sd_ref * sd_ref))
-    return omega_settled + (omega_fast - omega_settled) * f
+    return omega_settled + (omega_fast - omega_settled) * learning_fraction(P_dd, sd_ref)
 
 
 @njit(cache=True, error_model="numpy")
-def predictor_gains(P_dd, sd_ref, l_q, beta_q, factor):
-    """Injection and learning gain of the pitch-rate predictor at engagement, equation (R12a).
+def predictor_gains(P_dd, sd_ref, l, beta, factor):
+    """Injection and learning gain of a predictor at engagement, equation (R12a).
 
-    With f = min(1, P_dd/sd_ref^2) the schedule fraction of (R4a), the predictor's bandwidth is
-    scaled by k = 1 + (factor - 1) f: l = k l_q and beta = k^2 beta_q, so the pair keeps its
-    damping (critically damped for beta_q = l_q^2/4) and the moment residual -- the truth's trim
+    Used for the pitch-rate predictor (R12) and the velocity predictor (R13). With
+    f = :func:`learning_fraction` the schedule fraction of (R4a), the predictor's bandwidth is
+    scaled by k = 1 + (factor - 1) f: k l and k^2 beta, so the pair keeps its damping
+    (critically damped for beta = l^2/4) and the residual -- for the pitch rate the truth's trim
     moment at an off-trim start -- is found ``factor`` times faster while the observer still
-    learns the lift; once the lift is learnt the predictor is back at (l_q, beta_q).
+    learns the lift; once the lift is learnt the predictor is back at (l, beta).
 
     Parameters
     ----------
@@ -139,8 +148,8 @@ def predictor_gains(P_dd, sd_ref, l_q, beta_q, factor):
         The observer's variance of the lift residual (R3), (rad/s)^2.
     sd_ref : float
         1-sigma of the lift residual where the schedule starts to settle, rad/s.
-    l_q, beta_q : float
-        Settled injection (1/s) and learning gain ((rad/s^2)/(rad/s)/s) of (R12), (R8).
+    l, beta : float
+        Settled injection (1/s) and learning gain of (R12) or (R13), (R8).
     factor : float
         Bandwidth factor at engagement (>= 1).
 
@@ -149,9 +158,8 @@ def predictor_gains(P_dd, sd_ref, l_q, beta_q, factor):
     (l, beta)
         The scheduled injection and learning gain.
     """
-    f = min(1.0, max(P_dd, 0.0) / (sd_ref * sd_ref))
-    k = 1.0 + (factor - 1.0) * f
-    return k * l_q, k * k * beta_q
+    k = 1.0 + (factor - 1.0) * learning_fraction(P_dd, sd_ref)
+    return k * l, k * k * beta
 
 
 #: Order of the observer's states in the covariance: y = h/V, gamma, theta = alpha + gamma,

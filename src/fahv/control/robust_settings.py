@@ -66,9 +66,7 @@ class RobustGains:
 
     def __post_init__(self) -> None:
         _check_fields("gains", self, nonnegative=("eb_V", "eb_gamma", "eb_alpha", "eb_q"))
-        if self.altitude_gain_max < 1.0:
-            raise ConfigError(f"key 'gains.altitude_gain_max' = {self.altitude_gain_max} is "
-                              "outside the allowed range [1, inf)")
+        check_range("gains.altitude_gain_max", self.altitude_gain_max, 1.0)
 
 
 @dataclass(frozen=True)
@@ -109,9 +107,7 @@ class RobustObserver:
     def __post_init__(self) -> None:
         _check_fields("observer", self)
         for key in ("pitch_rate_engagement", "velocity_engagement"):
-            if getattr(self, key) < 1.0:
-                raise ConfigError(f"key 'observer.{key}' = {getattr(self, key)} is outside the "
-                                  "allowed range [1, inf)")
+            check_range(f"observer.{key}", getattr(self, key), 1.0)
         rate = (self.initial_altitude / self.altitude_noise) ** 2 / self.sample_time
         # the covariance (R3) starts decaying at 2 x rate: RK4 at a 50 Hz flight computer is
         # stable while 2 x rate x 0.02 s < 2.8
