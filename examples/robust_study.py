@@ -78,7 +78,7 @@ def truth_trim_elevator(runs: int, seed: int) -> list[float]:
     scenario's start (V0, h0) and end (V0 + V_step, h0 + h_step); NaN where it does not trim."""
     from fahv.sim.montecarlo import MonteCarloStudy, draw_run
     from fahv.sim.run import resolve_inputs
-    from fahv.vehicle.trim import trim_level
+    from fahv.vehicle.trim import TrimError, trim_level
 
     vehicle, ctrl, sc = resolve_inputs(None, "robust", None)
     study = MonteCarloStudy(n_runs=runs, seed=seed)
@@ -89,7 +89,7 @@ def truth_trim_elevator(runs: int, seed: int) -> list[float]:
         truth, _, _ = draw_run(study, i, vehicle, ctrl, sc, None)
         try:
             out.append(max(math.degrees(trim_level(V, h, truth).delta_e) for V, h in ends))
-        except Exception:        # no level trim of this truth model
+        except TrimError:        # no level trim of this truth model
             out.append(math.nan)
     return out
 

@@ -73,7 +73,8 @@ __all__ = [
     "METHOD_EXACT", "METHOD_KM", "METHOD_EKM", "METHOD_EIASC", "METHOD_NIE_TAN",
     "METHOD_WU_MENDEL", "N_METHODS", "KIND_NONE", "KIND_UNCERTAIN_STD", "KIND_UNCERTAIN_MEAN",
     "KIND_TRAPEZOID", "N_MF_PARAMS", "N_WORK_ROWS", "SWITCH_NONE", "it2_work_size", "it2_work",
-    "it2_work_rows", "it2_fire", "it2_fire_extended", "is_grid_extension", "it2_reduce_fired", "membership_grades",
+    "it2_work_rows", "it2_fire", "it2_fire_extended", "is_grid_extension", "it2_reduce_fired",
+    "membership_grades",
     "firing_interval", "firing_interval_scaled", "type_reduce", "wu_mendel_bounds", "it2_output",
     "it2_full", "it2_output_batch", "it2_full_batch", "it2_full_batch_rows",
 ]
