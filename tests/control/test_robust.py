@@ -15,6 +15,7 @@ from fahv.control.robust_settings import RobustSettings, load_robust
 from fahv.sim.requirements import check_requirements, failed_names
 from fahv.sim.run import prepare, simulate
 from fahv.sim.scenario import load_scenario, paper_scenario
+from fahv.vehicle.parameters import default_parameters
 
 
 def test_shipped_preset_is_the_documented_defaults():
@@ -90,9 +91,11 @@ def test_controller_is_at_rest_at_a_level_trim():
 def test_predictor_engagement_schedule_in_the_kernel(axis):
     """(R12a) in the kernel: while the lift is being learnt (P_dd above sd_ref^2) the predictor's
     injection is factor x l (l_q, l_V) and its residual learns factor^2 x faster; with the lift
-    learnt (P_dd = 0) the factor has no effect."""
+    learnt (P_dd = 0) the factor has no effect. At t = 0 the pitch-rate predictor has the boost
+    (R12b) on top: the same difference is ``pitch_rate_boost`` times larger, the velocity
+    predictor's is not."""
     from fahv.control.robust import (C_Q_HAT, C_THETA, C_V_HAT, I_P_DD, P_L_Q, P_L_V,
-                                     P_Q_ENGAGE, P_V_ENGAGE)
+                                     P_Q_BOOST, P_Q_ENGAGE, P_V_ENGAGE)
     from fahv.sim.loop import Z_CTRL
     from fahv.vehicle.sensors import N_SENSORS, true_signals
     sc = paper_scenario(commands__V_step=0.0, commands__h_step=0.0, duration=20.0)
@@ -106,29 +109,36 @@ def test_predictor_engagement_schedule_in_the_kernel(axis):
     c_hat, c_y, p_l, p_k, e = ((C_Q_HAT, 2, P_L_Q, P_Q_ENGAGE, 0.01) if axis == "q" else
                                (C_V_HAT, 0, P_L_V, P_V_ENGAGE, 0.5))
     out = {}
-    for P_dd in (1e-5, 0.0):
-        for k in (1.0, 2.0):
-            xc = run.z0[Z_CTRL:].copy()
-            xc[c_hat] = y[c_y] - e
-            xc[I_P_DD] = P_dd
-            p = pc.copy()
-            p[p_k] = k
-            u, dxc, diag = np.zeros(2), np.zeros(xc.size), np.zeros(len(DIAG_NAMES))
-            robust_step(0.0, xc, y, r, p, data, work, u, dxc, diag)
-            out[P_dd, k] = dxc.copy()
+    for t in (0.0, 1.0):                     # with the boost (R12b) and after it
+        for P_dd in (1e-5, 0.0):
+            for k in (1.0, 2.0):
+                xc = run.z0[Z_CTRL:].copy()
+                xc[c_hat] = y[c_y] - e
+                xc[I_P_DD] = P_dd
+                p = pc.copy()
+                p[p_k] = k
+                u, dxc, diag = np.zeros(2), np.zeros(xc.size), np.zeros(len(DIAG_NAMES))
+                robust_step(t, xc, y, r, p, data, work, u, dxc, diag)
+                out[t, P_dd, k] = dxc.copy()
     M2 = data[3].shape[0]
     tq = slice(C_THETA + 2 * M2, None) if axis == "q" else slice(C_THETA, C_THETA + M2)
-    fast, slow = out[1e-5, 2.0], out[1e-5, 1.0]
+    fast, slow = out[1.0, 1e-5, 2.0], out[1.0, 1e-5, 1.0]
     assert fast[c_hat] - slow[c_hat] == pytest.approx(pc[p_l] * e, rel=1e-9)
     assert np.abs(slow[tq]).max() > 0.0
     assert np.allclose(fast[tq], 4.0 * slow[tq], rtol=1e-9, atol=0.0)
-    assert np.array_equal(out[0.0, 2.0], out[0.0, 1.0])
+    assert np.array_equal(out[1.0, 0.0, 2.0], out[1.0, 0.0, 1.0])
+    boost = pc[P_Q_BOOST] if axis == "q" else 1.0
+    assert boost > 1.0 or axis == "V"
+    fast0, slow0 = out[0.0, 1e-5, 2.0], out[0.0, 1e-5, 1.0]
+    assert fast0[c_hat] - slow0[c_hat] == pytest.approx(boost * pc[p_l] * e, rel=1e-9)
 
 
 def test_eigenvalues_cover_the_fast_filters():
     ev = RobustController().eigenvalues()
+    # the fastest: the pitch-rate predictor at t = 0, l_q x engagement x boost (R12b) = 80 1/s
+    assert min(e.real for e in ev) == pytest.approx(-80.0)
     # the first innovation gain (0.6 ft / 1 ft)^2 / 10 ms
-    assert min(e.real for e in ev) == pytest.approx(-36.0)
+    assert any(e.real == pytest.approx(-36.0) for e in ev)
     assert any(abs(abs(e) - 21.35) < 1e-6 for e in ev)   # the notch poles
 
 
@@ -230,3 +240,26 @@ def test_monte_carlo_targets(prof, target):
     res = run_monte_carlo(1000, seed=1, controller="robust", profile=prof, progress=False)
     assert all(r["status"] == "completed" for r in res.runs)
     assert res.success_rate >= target
+
+
+@pytest.mark.parametrize("walk", [None, 0.0])
+def test_innovation_test_keeps_a_drifting_observer(walk):
+    """(R3a) in the loop: random30 seed 2 draw 436 (ideal loop, net direct lift +0.33) drifts
+    without the innovation test (the altitude estimate leaves the truth, alpha_hat follows, the
+    vehicle is lost at about 23 s); with it the lift walk opens and the run completes."""
+    import dataclasses
+
+    from fahv.sim.montecarlo import MonteCarloStudy, draw_run
+
+    s = load_robust("robust")
+    if walk is not None:
+        s = dataclasses.replace(s, observer=dataclasses.replace(s.observer, inflation_walk=walk))
+    sc = paper_scenario(duration=30.0)
+    truth, _, _ = draw_run(MonteCarloStudy(n_runs=437, seed=2), 436, default_parameters(), s,
+                           sc, None)
+    r = simulate(controller=RobustController(s), scenario=sc, truth=truth, profile="ideal")
+    if walk is None:
+        assert r.completed, r.message
+        assert np.abs(r["innovation_mean"]).max() > 0.5     # the test did fire
+    else:
+        assert not r.completed and r["t"][-1] > 15.0, r.message

@@ -204,9 +204,39 @@ def test_altitude_gain_factor_R10():
 
 
 def test_pitch_rate_predictor_R12():
-    dq, dde = rk.pitch_rate_predictor(0.01, 0.1, 0.002, 1.5, -14.0, 0.12, 10.0, 30.0)
+    dq, dde = rk.pitch_rate_predictor(0.01, 0.1, 0.002, 1.5, -14.0, 0.12, 10.0, 30.0, 1.0)
     assert dq == pytest.approx(1.5 - 14.0 * 0.1 + 10.0 * 0.002)
     assert dde == pytest.approx(30.0 * 0.02)
+    # a 0.2 rad command step asks 6 rad/s of the servo model: the rate limit holds it to 1.05
+    rate = math.radians(60.0)
+    for step in (0.2, -0.2):
+        _, dde = rk.pitch_rate_predictor(0.0, 0.1, 0.0, 0.0, -14.0, 0.1 + step, 10.0, 30.0, rate)
+        assert dde == pytest.approx(math.copysign(rate, step))
+
+
+def test_engagement_boost_R12b_fades_to_one():
+    """(R12b): ``factor`` at t = 0, linear to 1 at ``duration`` (by hand at a third), 1 after."""
+    assert rk.engagement_boost(0.0, 4.0, 0.3) == 4.0
+    assert rk.engagement_boost(0.1, 4.0, 0.3) == pytest.approx(3.0)
+    assert rk.engagement_boost(0.3, 4.0, 0.3) == 1.0
+    assert rk.engagement_boost(50.0, 4.0, 0.3) == 1.0
+    assert rk.engagement_boost(0.0, 1.0, 0.3) == 1.0       # factor 1: no boost
+
+
+def test_innovation_consistency_R3a():
+    """(R3a): the averaged innovation follows its input with time constant tau; the excess is 0
+    while m^2 stays below chi2 x its model variance (var_h + r_h/(2 tau)), grows linearly in m^2
+    beyond (by hand) and is capped."""
+    var_h, r_h, tau, chi2 = 0.04, 0.01, 0.5, 9.0
+    var = var_h + r_h / (2.0 * tau)                          # 0.05 ft^2
+    dm, excess = rk.innovation_consistency(0.0, 0.3, var_h, r_h, tau, chi2, 4.0)
+    assert dm == pytest.approx(0.6) and excess == 0.0
+    m_edge = math.sqrt(chi2 * var)                            # 3 sigma: 0.67 ft
+    assert rk.innovation_consistency(0.99 * m_edge, 0.0, var_h, r_h, tau, chi2, 4.0)[1] == 0.0
+    _, excess = rk.innovation_consistency(2.0 * m_edge, 0.0, var_h, r_h, tau, chi2, 4.0)
+    assert excess == pytest.approx(3.0)
+    _, excess = rk.innovation_consistency(-10.0 * m_edge, 0.0, var_h, r_h, tau, chi2, 4.0)
+    assert excess == 4.0                                      # the cap, either sign
 
 
 def test_velocity_observer_R13():

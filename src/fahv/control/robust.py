@@ -35,7 +35,8 @@ from fahv.control.references import R_HD, R_HDDOT_D, R_HDOT_D, R_VD, R_VDDOT_D, 
 from fahv.control.robust_kernels import (
     KF_B, KF_D, KF_G, KF_GAMMA, KF_THETA, KF_Y, N_KF, N_KF_PACKED, alpha_filter_omega,
     altitude_gain_factor,
-    altitude_observer, compensation_derivative, dead_zone, governor_axis, lift_slope,
+    altitude_observer, compensation_derivative, dead_zone, engagement_boost, governor_axis,
+    innovation_consistency, lift_slope,
     limited_command_filter, notch_derivatives, notch_output, packed_index, pitch_rate_predictor,
     predictor_gains,
     projected_law, riccati_derivative, thrust_lift, unpack_covariance, velocity_observer)
@@ -55,13 +56,13 @@ KF_NAMES = ("y", "gamma", "theta", "d", "g", "b")
 STATE_NAMES = ("h_hat", "gamma_hat", "alpha_hat", "b_hat", "g_hat", "c_hat", "q_hat", "delta_e_m",
                "V_hat", "phi_m", "notch_x", "notch_xdot", "h_g", "hdot_g", "V_g", "Vdot_g", "gamma_fb_c",
                "gammadot_fb_c", "alpha_c", "alphadot_c", "q_c", "qdot_c", "xi_h", "xi_gamma",
-               "xi_alpha", "xi_q", "xi_V",
+               "xi_alpha", "xi_q", "xi_V", "innovation_mean",
                *(f"P_{a}_{b}" for i, a in enumerate(KF_NAMES) for b in KF_NAMES[i:]))
 (C_H_HAT, C_GAMMA_HAT, C_ALPHA_HAT, C_B_HAT, C_G_HAT, C_C_HAT, C_Q_HAT, C_DE_M, C_V_HAT, C_PHI_M,
  C_NX, C_NXDOT, C_HG, C_HDOT_G, C_VG, C_VDOT_G, C_GAMMA_C, C_GAMMADOT_C, C_ALPHA_C, C_ALPHADOT_C,
- C_Q_C, C_QDOT_C, C_XI_H, C_XI_GAMMA, C_XI_ALPHA, C_XI_Q, C_XI_V) = range(27)
+ C_Q_C, C_QDOT_C, C_XI_H, C_XI_GAMMA, C_XI_ALPHA, C_XI_Q, C_XI_V, C_INNOVATION) = range(28)
 #: The observer covariance (packed upper triangle, :mod:`fahv.control.robust_kernels`).
-C_P = 27
+C_P = 28
 C_THETA = C_P + N_KF_PACKED
 #: Covariance entries of the lift residual and the lift-slope error (robust-term bounds).
 I_P_DD = C_P + packed_index(KF_D, KF_D)
@@ -93,6 +94,8 @@ PARAMETER_NAMES = (
     "catch_h", "catch_V",
     "phi_min", "phi_max", "de_min", "de_max",
     "alpha_omega_settled", "alpha_sd_ref", "q_engage", "V_engage",
+    "consistency_time", "consistency_chi2", "kf_q_d_inflation", "inflation_max",
+    "q_boost", "boost_time", "de_rate_max",
 )
 (P_QUASI_STATIC, P_PASSES, P_METHOD,
  P_K_H, P_K_GAMMA, P_K_ALPHA, P_K_Q, P_K_V, P_KAPPA, P_EB_V, P_EB_GAMMA, P_EB_ALPHA, P_EB_Q,
@@ -109,8 +112,10 @@ PARAMETER_NAMES = (
  P_GOV_ON, P_GOV_OMEGA, P_GOV_ZETA, P_HDOT_MAX, P_HDDOT_MAX, P_GOV_TAU, P_PHI_MARGIN,
  P_CATCH_H, P_CATCH_V,
  P_PHI_MIN, P_PHI_MAX, P_DE_MIN, P_DE_MAX,
- P_ALPHA_OMEGA_SETTLED, P_ALPHA_SD_REF, P_Q_ENGAGE, P_V_ENGAGE) = range(79)
-N_PARAMETERS = 79
+ P_ALPHA_OMEGA_SETTLED, P_ALPHA_SD_REF, P_Q_ENGAGE, P_V_ENGAGE,
+ P_CONSISTENCY_TIME, P_CONSISTENCY_CHI2, P_KF_Q_D_INFLATION, P_INFLATION_MAX,
+ P_Q_BOOST, P_BOOST_TIME, P_DE_RATE_MAX) = range(86)
+N_PARAMETERS = 86
 assert len(PARAMETER_NAMES) == N_PARAMETERS and len(STATE_NAMES) == C_THETA
 
 #: Scratch layout: the covariance and a product (6 x 6 each), premises x2 (2), x3 (3), the
@@ -315,6 +320,10 @@ def _observer(xc, y, V, q_f, F_hat_gamma, G, sig, pc, work, dxc):
         F_hat_gamma + G * alpha_hat, P, r_y)
     riccati_derivative(P, G, sig, alpha_hat - pc[P_ALPHA_0], pc[P_KF_Q:P_KF_Q + N_KF], r_y, AP,
                        dxc[C_P:C_P + N_KF_PACKED])
+    dxc[C_INNOVATION], excess = innovation_consistency(
+        xc[C_INNOVATION], y[S_H] - xc[C_H_HAT], V * V * P[KF_Y, KF_Y], pc[P_R_H],
+        pc[P_CONSISTENCY_TIME], pc[P_CONSISTENCY_CHI2], pc[P_INFLATION_MAX])
+    dxc[I_P_DD] += pc[P_KF_Q_D_INFLATION] * excess                                    # (R3a)
     dxc[C_B_HAT] = _project(xc[C_B_HAT], pc[P_B_MAX], db)
     dxc[C_G_HAT] = _project(xc[C_G_HAT], pc[P_G_MAX], L_g * e)
     return L_d
@@ -360,7 +369,7 @@ def _pitch_predictor(xc, q_f, F_hat_q, g_q, de_s, l_q, pc, dxc):
     prediction error (rad/s)."""
     e = (q_f - xc[C_B_HAT]) - xc[C_Q_HAT]
     dxc[C_Q_HAT], dxc[C_DE_M] = pitch_rate_predictor(xc[C_Q_HAT], xc[C_DE_M], e, F_hat_q, g_q,
-                                                     de_s, l_q, pc[P_W_DE])
+                                                     de_s, l_q, pc[P_W_DE], pc[P_DE_RATE_MAX])
     return e
 
 
@@ -457,6 +466,9 @@ def robust_step(t, xc, y, r, pc, data, work, u, dxc, diag):
         pc[P_TAU_PHI])                                                                   # (R13)
     l_q, beta_q = predictor_gains(xc[I_P_DD], pc[P_ALPHA_SD_REF], pc[P_L_Q], pc[P_BETA_Q],
                                   pc[P_Q_ENGAGE])                                        # (R12a)
+    boost = engagement_boost(t, pc[P_Q_BOOST], pc[P_BOOST_TIME])                         # (R12b)
+    l_q *= boost
+    beta_q *= boost * boost
     e_pred_q = _pitch_predictor(xc, q_f, o[O_F_HAT_Q], g_q, clip(o[O_DE_0], pc[P_DE_MIN],
                                                                    pc[P_DE_MAX]), l_q, pc, dxc)
     _adaptation(xc, work, pc, V - xc[C_V_HAT], beta_V, e_pred_q, beta_q, y_obs, L4, phi_s, g_V,
@@ -567,6 +579,11 @@ class RobustController(ControllerBlock):
             "de_min": de_lo, "de_max": de_hi,
             "alpha_omega_settled": fl.alpha_omega_settled, "alpha_sd_ref": fl.alpha_sd_ref,
             "q_engage": ob.pitch_rate_engagement, "V_engage": ob.velocity_engagement,
+            "consistency_time": ob.consistency_time,
+            "consistency_chi2": ob.consistency_threshold ** 2,
+            "kf_q_d_inflation": ob.inflation_walk ** 2, "inflation_max": ob.inflation_max,
+            "q_boost": ob.pitch_rate_boost, "boost_time": ob.boost_time,
+            "de_rate_max": rad(ob.elevator_rate_limit_deg),
         }
         assert set(values) == set(PARAMETER_NAMES)
         return np.array([values[n] for n in PARAMETER_NAMES], dtype=float)
@@ -647,8 +664,11 @@ class RobustController(ControllerBlock):
             out.extend(complex(v) for v in np.roots([1.0, 2.0 * z * w, w * w]))
         g = s.gains
         out.extend(complex(-k) for k in (g.k_h, g.k_gamma, g.k_alpha, g.k_q, g.k_V))
-        out.extend([complex(-s.observer.pitch_rate_gain),
-                    complex(-s.observer.pitch_rate_gain * s.observer.pitch_rate_engagement),
+        ob = s.observer
+        out.extend([complex(-ob.pitch_rate_gain),
+                    complex(-ob.pitch_rate_gain * ob.pitch_rate_engagement),
+                    complex(-ob.pitch_rate_gain * ob.pitch_rate_engagement
+                            * ob.pitch_rate_boost),
                     complex(-s.observer.elevator_bandwidth),
                     complex(-s.observer.velocity_gain),
                     complex(-s.observer.velocity_gain * s.observer.velocity_engagement),

@@ -17,7 +17,7 @@ from fahv.control.model import quasi_static_eta
 from fahv.vehicle.forces import thrust_coefficients
 from fahv.vehicle.parameters import I_CL_A, I_CL_ETA, I_G, I_K_EC, I_M
 
-__all__ = ["notch_output", "notch_derivatives", "lift_slope", "thrust_lift", "packed_index",
+__all__ = ["engagement_boost", "innovation_consistency", "notch_output", "notch_derivatives", "lift_slope", "thrust_lift", "packed_index",
            "unpack_covariance", "riccati_derivative", "altitude_observer", "limited_command_filter",
            "compensation_derivative", "governor_axis", "dead_zone", "projected_law",
            "altitude_gain_factor", "pitch_rate_predictor", "velocity_observer",
@@ -252,19 +252,55 @@ def altitude_observer(h_m, h_hat, gamma_hat, alpha_hat, b_hat, V, q_f, gamma_rat
 
 
 @njit(cache=True, error_model="numpy")
-def pitch_rate_predictor(q_hat, de_m, e, F_hat_q, g_q, de_cmd, l_q, w_de):
+def innovation_consistency(m, innovation, var_h, r_h, tau, chi2, excess_max):
+    """Consistency test of the altitude innovation, equation (R3a).
+
+    m' = (innovation - m)/tau is the innovation h - h_hat (ft) averaged over ``tau``; under the
+    observer's own model its variance is var_h + r_h/(2 tau), with ``var_h`` = V^2 P_yy the
+    variance of h_hat and ``r_h`` the altitude noise intensity (ft^2 s). The excess
+    min(max(m^2/(var chi2) - 1, 0), excess_max) is 0 while the innovation is as small as the model
+    says (``chi2`` the squared threshold in sigmas) and grows when a model error the observer does
+    not know makes h_hat drift: the caller adds it, times the inflation intensity, to the lift
+    residual's random walk, so the covariance opens and the filter follows the truth again.
+
+    Returns
+    -------
+    (m', excess)
+    """
+    var = var_h + r_h / (2.0 * tau)
+    excess = min(max(m * m / (var * chi2) - 1.0, 0.0), excess_max)
+    return (innovation - m) / tau, excess
+
+
+@njit(cache=True, error_model="numpy")
+def pitch_rate_predictor(q_hat, de_m, e, F_hat_q, g_q, de_cmd, l_q, w_de, rate_max):
     """Pitch-rate predictor of the moment residual's adaptation, equation (R12).
 
     q_hat' = F_hat_q + g_q de_m + l_q e (the model (16) with the injection of the prediction error
-    e = q - q_hat) and de_m' = w_de (de_cmd - de_m), a first-order model of the elevator servo and
-    the computation delay. The moment residual is learned from e: it measures the model's error,
-    not the pitch loop's lag behind a fast command, so a manoeuvre does not wind the weights up.
+    e = q - q_hat) and de_m' = clip(w_de (de_cmd - de_m), -rate_max, rate_max), a first-order
+    model of the elevator servo and the computation delay with the surface's rate limit. The
+    moment residual is learned from e: it measures the model's error, not the pitch loop's lag
+    behind a fast command, so a manoeuvre does not wind the weights up; with the rate limit in the
+    model a large command step is not learnt as a moment error while the surface slews.
 
     Returns
     -------
     (q_hat', de_m')
     """
-    return F_hat_q + g_q * de_m + l_q * e, w_de * (de_cmd - de_m)
+    return F_hat_q + g_q * de_m + l_q * e, min(max(w_de * (de_cmd - de_m), -rate_max), rate_max)
+
+
+@njit(cache=True, error_model="numpy")
+def engagement_boost(t, factor, duration):
+    """Bandwidth factor of the pitch-rate predictor just after engagement, equation (R12b).
+
+    k = 1 + (factor - 1) max(0, 1 - t/duration): ``factor`` at t = 0, fading linearly to 1 at
+    t = ``duration``. The caller multiplies the injection by k and the learning gain by k^2 (the
+    pair stays critically damped). Before the elevator has moved far from the engagement trim the
+    servo and the delay hardly matter and the moment residual of an off-trim start is found from
+    the first gyro samples; by ``duration`` the elevator is moving and the (R12a) gains apply.
+    """
+    return 1.0 + (factor - 1.0) * max(0.0, 1.0 - t / duration)
 
 
 @njit(cache=True, error_model="numpy")

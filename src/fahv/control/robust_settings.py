@@ -103,10 +103,17 @@ class RobustObserver:
     velocity_gain: float = 10.0       # 1/s: injection l_V of the velocity predictor (R13)
     velocity_engagement: float = 2.0  # x l_V while the lift is learnt: start drag found (R12a)
     fuel_time_constant: float = 0.1   # s: fuel valve and feed line as one lag in the predictor
+    pitch_rate_boost: float = 4.0     # x the (R12a) gains at t = 0, fading to 1 by boost_time
+    boost_time: float = 0.3           # s: before the elevator has moved far from the trim (R12b)
+    elevator_rate_limit_deg: float = 60.0   # deg/s: the surface's rate limit in the servo model
+    consistency_time: float = 0.5     # s: averaging time of the innovation test (R3a)
+    consistency_threshold: float = 3.0   # sigmas of the averaged innovation before the walk grows
+    inflation_walk: float = 5e-5      # rad/s per sqrt(s): lift walk added per unit excess (R3a)
+    inflation_max: float = 4.0        # the most the excess reaches: the added walk at most 2 x
 
     def __post_init__(self) -> None:
-        _check_fields("observer", self)
-        for key in ("pitch_rate_engagement", "velocity_engagement"):
+        _check_fields("observer", self, nonnegative=("inflation_walk",))
+        for key in ("pitch_rate_engagement", "velocity_engagement", "pitch_rate_boost"):
             check_range(f"observer.{key}", getattr(self, key), 1.0)
         rate = (self.initial_altitude / self.altitude_noise) ** 2 / self.sample_time
         # the covariance (R3) starts decaying at 2 x rate: RK4 at a 50 Hz flight computer is
