@@ -30,7 +30,8 @@ from fahv.fuzzy.system import method_code
 from fahv.vehicle.actuators import clip
 from fahv.vehicle.sensors import S_H, S_HDOT, S_Q, S_V
 
-__all__ = ["FuzzyBacksteppingController", "fuzzy_backstepping_step", "STATE_NAMES", "DIAG_NAMES"]
+__all__ = ["FuzzyBacksteppingController", "fuzzy_backstepping_step", "premise_grids", "STATE_NAMES",
+           "DIAG_NAMES"]
 
 STATE_NAMES = ("h_f", "hdot_f", "gamma_hat", "alpha_hat", "gamma_c", "gammadot_c", "alpha_c",
                "alphadot_c", "q_c", "qdot_c")
@@ -287,6 +288,19 @@ def init_command_filters(xc, y, r, pc, data, work):
     xc[C_Q_C] = diag[D_Q_D]
 
 
+def premise_grids(fz) -> tuple:
+    """Packed premises ``(kinds2, mf2, rules2, kinds3, mf3, rules3)`` of the two grids of a
+    controller's ``[fuzzy]`` settings ``fz`` (``V_range``, ``alpha_range``, ``gamma_range``,
+    ``n_sets``, ``width``, ``sigma_ratio``): [V, alpha_hat] and [V, alpha_hat, gamma_hat]."""
+    from fahv.fuzzy.system import grid_system
+
+    two = grid_system([fz.V_range, fz.alpha_range], n_sets=fz.n_sets, width=fz.width,
+                      sigma_ratio=fz.sigma_ratio)
+    three = grid_system([fz.V_range, fz.alpha_range, fz.gamma_range], n_sets=fz.n_sets,
+                        width=fz.width, sigma_ratio=fz.sigma_ratio)
+    return (*two.packed(), *three.packed())
+
+
 def controller_limits(envelope, k_ec: float) -> tuple[float, float]:
     """Elevator limits intersected with the canard's through delta_c = k_ec delta_e."""
     de_lo, de_hi = envelope.delta_e_min, envelope.delta_e_max
@@ -324,14 +338,7 @@ class FuzzyBacksteppingController(ControllerBlock):
         The [V, alpha_hat] grid serves the V, gamma and alpha channels, the
         [V, alpha_hat, gamma_hat] grid the q channel.
         """
-        from fahv.fuzzy.system import grid_system
-
-        fz = self.settings.fuzzy
-        two = grid_system([fz.V_range, fz.alpha_range], n_sets=fz.n_sets, width=fz.width,
-                          sigma_ratio=fz.sigma_ratio)
-        three = grid_system([fz.V_range, fz.alpha_range, fz.gamma_range], n_sets=fz.n_sets,
-                            width=fz.width, sigma_ratio=fz.sigma_ratio)
-        return (*two.packed(), *three.packed())
+        return premise_grids(self.settings.fuzzy)
 
     def parameter_array(self, envelope, k_ec: float) -> np.ndarray:
         """The kernel's parameters (:data:`PARAMETER_NAMES`)."""

@@ -518,14 +518,9 @@ class RobustController(ControllerBlock):
     def premise_arrays(self) -> tuple:
         """Packed fuzzy premises ``(kinds2, mf2, rules2, kinds3, mf3, rules3)`` of
         x_V = x_gamma = [V, alpha_hat] and x_q = [V, alpha_hat, gamma_hat]."""
-        from fahv.fuzzy.system import grid_system
+        from fahv.control.fuzzy_backstepping import premise_grids
 
-        fz = self.settings.fuzzy
-        two = grid_system([fz.V_range, fz.alpha_range], n_sets=fz.n_sets, width=fz.width,
-                          sigma_ratio=fz.sigma_ratio)
-        three = grid_system([fz.V_range, fz.alpha_range, fz.gamma_range], n_sets=fz.n_sets,
-                            width=fz.width, sigma_ratio=fz.sigma_ratio)
-        return (*two.packed(), *three.packed())
+        return premise_grids(self.settings.fuzzy)
 
     def parameter_array(self, envelope, k_ec: float, G0: float = 0.2, alpha_0: float = 0.0,
                         c_0: float = 0.03) -> np.ndarray:

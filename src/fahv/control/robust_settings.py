@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
-from fahv.config import ConfigError, TomlConfig, check_range
+from fahv.config import ConfigError, TomlConfig, check_choice, check_int, check_range
 
 __all__ = ["RobustGains", "RobustObserver", "RobustAdaptation", "RobustFuzzy", "CommandFilters",
            "Protection", "PitchNotch", "Governor", "RobustSettings", "load_robust",
@@ -176,14 +176,10 @@ class RobustFuzzy:
             lo, hi = getattr(self, name)
             if not lo < hi:
                 raise ConfigError(f"key 'fuzzy.{name}' = [{lo}, {hi}] must have lower < upper")
-        if not 1 <= self.n_sets <= 9:
-            raise ConfigError(f"key 'fuzzy.n_sets' = {self.n_sets} is outside the allowed range "
-                              "[1, 9]")
+        check_int("fuzzy.n_sets", self.n_sets, 1, 9)
         check_range("fuzzy.width", self.width, 0.0, lo_open=True)
         check_range("fuzzy.sigma_ratio", self.sigma_ratio, 0.0, 1.0, lo_open=True)
-        if self.type_reduction not in TYPE_REDUCTION_METHODS:
-            raise ConfigError(f"key 'fuzzy.type_reduction' = {self.type_reduction!r}; allowed: "
-                              f"{list(TYPE_REDUCTION_METHODS)}")
+        check_choice("fuzzy.type_reduction", self.type_reduction, TYPE_REDUCTION_METHODS)
 
 
 @dataclass(frozen=True)
@@ -309,9 +305,7 @@ class RobustSettings(TomlConfig):
     governor: Governor = field(default_factory=Governor)
 
     def __post_init__(self) -> None:
-        if not 1 <= self.fixed_point_passes <= 20:
-            raise ConfigError(f"key 'fixed_point_passes' = {self.fixed_point_passes} is outside "
-                              "the allowed range [1, 20]")
+        check_int("fixed_point_passes", self.fixed_point_passes, 1, 20)
 
 
 def load_robust(spec: str | Path = "robust") -> RobustSettings:
