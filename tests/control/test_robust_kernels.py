@@ -272,6 +272,9 @@ def test_predictor_gains_R12a_scheduled_and_damped():
         assert l / (2.0 * math.sqrt(b)) == pytest.approx(l_q / (2.0 * math.sqrt(beta_q)))
     # factor 1: the schedule is off
     assert rk.predictor_gains(sd * sd, sd, l_q, beta_q, 1.0) == (l_q, beta_q)
+    # a boost (R12b) multiplies the scheduled pair, beta with its square (by hand: 2 x 3)
+    l, b = rk.predictor_gains(4.0 * sd * sd, sd, l_q, beta_q, k, 3.0)
+    assert (l, b) == (pytest.approx(60.0), pytest.approx(900.0))
     # the predictor-learning pair is the double pole -l/2 of s^2 + l s + beta (critically damped)
     l, b = rk.predictor_gains(sd * sd, sd, l_q, beta_q, k)
     assert np.allclose(np.roots([1.0, l, b]), [-l / 2.0, -l / 2.0], atol=1e-6)

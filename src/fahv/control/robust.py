@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from fahv.config import to_mapping
+from fahv.control.adaptive import weight_norm
 from fahv.control.backstepping import (alpha_virtual, elevator_law, gamma_virtual, q_virtual,
                                        velocity_law)
 from fahv.control.base import ControllerArrays, ControllerBlock
@@ -34,14 +35,11 @@ from fahv.control.presets import register_preset
 from fahv.control.references import R_HD, R_HDDOT_D, R_HDOT_D, R_VD, R_VDDOT_D, R_VDOT_D
 from fahv.control.robust_kernels import (
     KF_B, KF_D, KF_G, KF_GAMMA, KF_THETA, KF_Y, N_KF, N_KF_PACKED, alpha_filter_omega,
-    altitude_gain_factor,
-    altitude_observer, compensation_derivative, dead_zone, engagement_boost, governor_axis,
-    innovation_consistency, lift_slope,
-    limited_command_filter, notch_derivatives, notch_output, packed_index, pitch_rate_predictor,
-    predictor_gains,
-    projected_law, riccati_derivative, thrust_lift, unpack_covariance, velocity_observer)
+    altitude_gain_factor, altitude_observer, compensation_derivative, dead_zone, engagement_boost,
+    governor_axis, innovation_consistency, lift_slope, limited_command_filter, notch_derivatives,
+    notch_output, packed_index, pitch_rate_predictor, predictor_gains, projected_law,
+    riccati_derivative, thrust_lift, unpack_covariance, velocity_observer)
 from fahv.control.robust_settings import RobustSettings, load_robust
-from fahv.control.adaptive import weight_norm
 from fahv.fuzzy.kernels import it2_output, it2_work_size
 from fahv.fuzzy.system import method_code
 from fahv.vehicle.actuators import clip
@@ -465,10 +463,8 @@ def robust_step(t, xc, y, r, pc, data, work, u, dxc, diag):
         V, xc[C_V_HAT], xc[C_PHI_M], o[O_F_HAT_V], g_V * (1.0 + xc[C_C_HAT]), phi_s, l_V,
         pc[P_TAU_PHI])                                                                   # (R13)
     l_q, beta_q = predictor_gains(xc[I_P_DD], pc[P_ALPHA_SD_REF], pc[P_L_Q], pc[P_BETA_Q],
-                                  pc[P_Q_ENGAGE])                                        # (R12a)
-    boost = engagement_boost(t, pc[P_Q_BOOST], pc[P_BOOST_TIME])                         # (R12b)
-    l_q *= boost
-    beta_q *= boost * boost
+                                  pc[P_Q_ENGAGE],                                        # (R12a)
+                                  engagement_boost(t, pc[P_Q_BOOST], pc[P_BOOST_TIME]))  # (R12b)
     e_pred_q = _pitch_predictor(xc, q_f, o[O_F_HAT_Q], g_q, clip(o[O_DE_0], pc[P_DE_MIN],
                                                                    pc[P_DE_MAX]), l_q, pc, dxc)
     _adaptation(xc, work, pc, V - xc[C_V_HAT], beta_V, e_pred_q, beta_q, y_obs, L4, phi_s, g_V,
@@ -664,11 +660,11 @@ class RobustController(ControllerBlock):
                     complex(-ob.pitch_rate_gain * ob.pitch_rate_engagement),
                     complex(-ob.pitch_rate_gain * ob.pitch_rate_engagement
                             * ob.pitch_rate_boost),
-                    complex(-s.observer.elevator_bandwidth),
-                    complex(-s.observer.velocity_gain),
-                    complex(-s.observer.velocity_gain * s.observer.velocity_engagement),
-                    complex(-1.0 / s.observer.fuel_time_constant)])
-        ob = s.observer   # the observer's fastest pole at engagement: the innovation of h_hat
+                    complex(-ob.elevator_bandwidth),
+                    complex(-ob.velocity_gain),
+                    complex(-ob.velocity_gain * ob.velocity_engagement),
+                    complex(-1.0 / ob.fuel_time_constant)])
+        # the observer's fastest pole at engagement: the innovation of h_hat
         out.append(complex(-(ob.initial_altitude / ob.altitude_noise) ** 2 / ob.sample_time))
         return out
 

@@ -17,11 +17,12 @@ from fahv.control.model import quasi_static_eta
 from fahv.vehicle.forces import thrust_coefficients
 from fahv.vehicle.parameters import I_CL_A, I_CL_ETA, I_G, I_K_EC, I_M
 
-__all__ = ["engagement_boost", "innovation_consistency", "notch_output", "notch_derivatives", "lift_slope", "thrust_lift", "packed_index",
-           "unpack_covariance", "riccati_derivative", "altitude_observer", "limited_command_filter",
-           "compensation_derivative", "governor_axis", "dead_zone", "projected_law",
-           "altitude_gain_factor", "pitch_rate_predictor", "velocity_observer",
-           "alpha_filter_omega", "predictor_gains", "learning_fraction"]
+__all__ = ["engagement_boost", "innovation_consistency", "notch_output", "notch_derivatives",
+           "lift_slope", "thrust_lift", "packed_index", "unpack_covariance", "riccati_derivative",
+           "altitude_observer", "limited_command_filter", "compensation_derivative",
+           "governor_axis", "dead_zone", "projected_law", "altitude_gain_factor",
+           "pitch_rate_predictor", "velocity_observer", "alpha_filter_omega", "predictor_gains",
+           "learning_fraction"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -132,7 +133,7 @@ def alpha_filter_omega(P_dd, omega_fast, omega_settled, sd_ref):
 
 
 @njit(cache=True, error_model="numpy")
-def predictor_gains(P_dd, sd_ref, l, beta, factor):
+def predictor_gains(P_dd, sd_ref, l, beta, factor, boost=1.0):
     """Injection and learning gain of a predictor at engagement, equation (R12a).
 
     Used for the pitch-rate predictor (R12) and the velocity predictor (R13). With
@@ -152,6 +153,8 @@ def predictor_gains(P_dd, sd_ref, l, beta, factor):
         Settled injection (1/s) and learning gain of (R12) or (R13), (R8).
     factor : float
         Bandwidth factor at engagement (>= 1).
+    boost : float, optional
+        A further bandwidth factor, the boost of :func:`engagement_boost` (R12b); 1 for none.
 
     Returns
     -------
@@ -159,7 +162,7 @@ def predictor_gains(P_dd, sd_ref, l, beta, factor):
         The scheduled injection and learning gain.
     """
     k = 1.0 + (factor - 1.0) * learning_fraction(P_dd, sd_ref)
-    return k * l, k * k * beta
+    return k * l * boost, k * k * beta * (boost * boost)
 
 
 #: Order of the observer's states in the covariance: y = h/V, gamma, theta = alpha + gamma,
