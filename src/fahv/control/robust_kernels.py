@@ -298,8 +298,8 @@ def engagement_boost(t, factor, duration):
     """Bandwidth factor of the pitch-rate predictor just after engagement, equation (R12b).
 
     k = 1 + (factor - 1) max(0, 1 - t/duration): ``factor`` at t = 0, fading linearly to 1 at
-    t = ``duration``. The caller multiplies the injection by k and the learning gain by k^2 (the
-    pair stays critically damped). Before the elevator has moved far from the engagement trim the
+    t = ``duration``. It is the ``boost`` of :func:`predictor_gains`, which multiplies the
+    injection by k and the learning gain by k^2 (the pair stays critically damped). Before the elevator has moved far from the engagement trim the
     servo and the delay hardly matter and the moment residual of an off-trim start is found from
     the first gyro samples; by ``duration`` the elevator is moving and the (R12a) gains apply.
     """
