@@ -245,21 +245,66 @@ def test_monte_carlo_targets(prof, target):
 @pytest.mark.parametrize("walk", [None, 0.0])
 def test_innovation_test_keeps_a_drifting_observer(walk):
     """(R3a) in the loop: random30 seed 2 draw 436 (ideal loop, net direct lift +0.33) drifts
-    without the innovation test (the altitude estimate leaves the truth, alpha_hat follows, the
-    vehicle is lost at about 23 s); with it the lift walk opens and the run completes."""
+    without the innovation test (the altitude estimate leaves the measurement, alpha_hat
+    follows; the design before (R4b), (R6a), (R12c) lost the vehicle at about 23 s); with it the
+    lift walk opens and the estimates stay with the truth."""
     import dataclasses
-
-    from fahv.sim.montecarlo import MonteCarloStudy, draw_run
 
     s = load_robust("robust")
     if walk is not None:
         s = dataclasses.replace(s, observer=dataclasses.replace(s.observer, inflation_walk=walk))
-    sc = paper_scenario(duration=30.0)
-    truth, _, _ = draw_run(MonteCarloStudy(n_runs=437, seed=2), 436, default_parameters(), s,
-                           sc, None)
-    r = simulate(controller=RobustController(s), scenario=sc, truth=truth, profile="ideal")
+    r = _draw(2, 436, s, 30.0)
+    assert r.completed, r.message
+    drift = np.abs(r["innovation_h"][r["t"] > 10.0]).max()
+    alpha_error = r.metrics["max_abs_alpha_error_settled_deg"]
     if walk is None:
-        assert r.completed, r.message
         assert np.abs(r["innovation_mean"]).max() > 0.5     # the test did fire
+        assert drift < 2.0 and alpha_error < 0.25, (drift, alpha_error)
     else:
-        assert not r.completed and r["t"][-1] > 15.0, r.message
+        assert drift > 5.0 and alpha_error > 0.5, (drift, alpha_error)
+
+
+def _draw(seed: int, index: int, settings, duration: float):
+    from fahv.sim.montecarlo import MonteCarloStudy, draw_run
+
+    sc = paper_scenario(duration=duration)
+    truth, _, _ = draw_run(MonteCarloStudy(n_runs=index + 1, seed=seed), index,
+                           default_parameters(), settings, sc, None)
+    return simulate(controller=RobustController(settings), scenario=sc, truth=truth,
+                    profile="ideal")
+
+
+@pytest.mark.parametrize("adapt", [True, False])
+def test_elevator_effectiveness_keeps_a_weak_elevator(adapt):
+    """(R12c) in the loop: random30 seed 2 draw 84 (ideal loop; CM_de -22 %, trim 17.1 deg of
+    the 20) is lost at about 1.2 s when the moment residual alone must follow the weaker
+    elevator; with c_q the estimate is weaker than nominal and the run goes on."""
+    import dataclasses
+
+    s = load_robust("robust")
+    s = dataclasses.replace(s, adaptation=dataclasses.replace(s.adaptation,
+                                                              elevator_effectiveness=adapt))
+    r = _draw(2, 84, s, 12.0)
+    if adapt:
+        assert r.completed, r.message
+        assert r["c_q_hat"][-1] < -0.1
+    else:
+        assert not r.completed and r["t"][-1] < 2.0, r.message
+
+
+@pytest.mark.parametrize("bound", [True, False])
+def test_trim_bounded_reference_keeps_a_vehicle_that_cannot_climb(bound):
+    """(R6a) in the loop: seed 2 draw 84 cannot trim the climb's alpha within the elevator. With
+    the trim bound the altitude reference waits (the governor binds, the vehicle is kept and
+    misses tracking); without it the compensated errors accumulate and it is lost at ~44 s."""
+    import dataclasses
+
+    s = load_robust("robust")
+    s = dataclasses.replace(s, governor=dataclasses.replace(s.governor, trim_bound=bound))
+    r = _draw(2, 84, s, 60.0)
+    if bound:
+        assert r.completed, r.message
+        assert r["governor_h"].mean() > 0.5
+        assert r.metrics["max_abs_e_h"] > 100.0
+    else:
+        assert not r.completed and r["t"][-1] > 20.0, r.message

@@ -278,3 +278,29 @@ def test_predictor_gains_R12a_scheduled_and_damped():
     # the predictor-learning pair is the double pole -l/2 of s^2 + l s + beta (critically damped)
     l, b = rk.predictor_gains(sd * sd, sd, l_q, beta_q, k)
     assert np.allclose(np.roots([1.0, l, b]), [-l / 2.0, -l / 2.0], atol=1e-6)
+
+
+def test_trim_alpha_bounds_R4b_by_hand():
+    d = math.radians
+    g_q = -14.0                                # rad/s^2 per rad of elevator
+    M_alpha = 63.0                             # rad/s^2 per rad: k_t = 4.5 deg per deg
+    alpha, de_lo, de_hi, m = d(1.25), d(-20.0), d(20.0), d(3.0)
+    lo, hi = d(-1.0), d(6.0)
+    # trim at 8 deg: the range reaches (17 - 8)/4.5 = 2 deg up and (8 + 17)/4.5 down (cut at -1)
+    F = -g_q * d(8.0)
+    a_lo, a_hi = rk.trim_alpha_bounds(alpha, F, M_alpha, g_q, de_lo, de_hi, m, lo, hi, 0.5)
+    assert a_hi == pytest.approx(d(1.25 + 2.0), rel=1e-12)
+    assert a_lo == lo
+    # trim at 17 deg (the limit less the margin): alpha_c may not rise, at 19 deg it must fall
+    F = -g_q * d(17.0)
+    assert rk.trim_alpha_bounds(alpha, F, M_alpha, g_q, de_lo, de_hi, m, lo, hi, 0.5)[1] == \
+        pytest.approx(alpha, rel=1e-12)
+    F = -g_q * d(19.0)
+    assert rk.trim_alpha_bounds(alpha, F, M_alpha, g_q, de_lo, de_hi, m, lo, hi, 0.5)[1] == \
+        pytest.approx(d(1.25 - 2.0 / 4.5), rel=1e-12)
+    # a trim beyond the fixed limits: both bounds on the nearer fixed limit
+    a_lo, a_hi = rk.trim_alpha_bounds(d(-3.0), -g_q * d(19.0), M_alpha, g_q, de_lo, de_hi, m, lo,
+                                      hi, 0.5)
+    assert a_lo == a_hi == lo
+    # a stable or neutral pitch (k_t below slope_min): the fixed limits only
+    assert rk.trim_alpha_bounds(alpha, F, -1.0, g_q, de_lo, de_hi, m, lo, hi, 0.5) == (lo, hi)

@@ -9,8 +9,11 @@ velocity law (42) (the same kernels as :mod:`fahv.control.backstepping`); IT2 fu
   into gamma_hat and alpha_hat and a gyro-bias estimate: h is never differentiated;
 - command-filtered backstepping with magnitude- and rate-limited filters (R4) and compensated
   tracking errors (R5) (Farrell-Polycarpou), which also carry the actuator limits;
-- angle-of-attack, pitch-rate and flight-path protection in the limited command filters;
-- a reference governor (R6) that follows the reference within what the vehicle can do;
+- angle-of-attack, pitch-rate and flight-path protection in the limited command filters, with
+  the alpha command kept inside the range the elevator can trim (R4b);
+- a reference governor (R6) that follows the reference within what the vehicle can do, the
+  altitude's acceleration within what the trimmable alpha range allows (R6a);
+- an estimate of the elevator's effectiveness next to the moment residual (R12c);
 - adaptive laws with normalized regressors, dead-zones and projection onto boxes (R7)-(R8);
 - a notch on the measured pitch rate at the first bending mode (R1).
 
@@ -38,7 +41,7 @@ from fahv.control.robust_kernels import (
     altitude_gain_factor, altitude_observer, compensation_derivative, dead_zone, engagement_boost,
     governor_axis, innovation_consistency, lift_slope, limited_command_filter, notch_derivatives,
     notch_output, packed_index, pitch_rate_predictor, predictor_gains, projected_law,
-    riccati_derivative, thrust_lift, unpack_covariance, velocity_observer)
+    riccati_derivative, thrust_lift, trim_alpha_bounds, unpack_covariance, velocity_observer)
 from fahv.control.robust_settings import RobustSettings, load_robust
 from fahv.fuzzy.kernels import it2_output, it2_work_size
 from fahv.fuzzy.system import method_code
@@ -54,13 +57,14 @@ KF_NAMES = ("y", "gamma", "theta", "d", "g", "b")
 STATE_NAMES = ("h_hat", "gamma_hat", "alpha_hat", "b_hat", "g_hat", "c_hat", "q_hat", "delta_e_m",
                "V_hat", "phi_m", "notch_x", "notch_xdot", "h_g", "hdot_g", "V_g", "Vdot_g", "gamma_fb_c",
                "gammadot_fb_c", "alpha_c", "alphadot_c", "q_c", "qdot_c", "xi_h", "xi_gamma",
-               "xi_alpha", "xi_q", "xi_V", "innovation_mean",
+               "xi_alpha", "xi_q", "xi_V", "innovation_mean", "c_q_hat",
                *(f"P_{a}_{b}" for i, a in enumerate(KF_NAMES) for b in KF_NAMES[i:]))
 (C_H_HAT, C_GAMMA_HAT, C_ALPHA_HAT, C_B_HAT, C_G_HAT, C_C_HAT, C_Q_HAT, C_DE_M, C_V_HAT, C_PHI_M,
  C_NX, C_NXDOT, C_HG, C_HDOT_G, C_VG, C_VDOT_G, C_GAMMA_C, C_GAMMADOT_C, C_ALPHA_C, C_ALPHADOT_C,
- C_Q_C, C_QDOT_C, C_XI_H, C_XI_GAMMA, C_XI_ALPHA, C_XI_Q, C_XI_V, C_INNOVATION) = range(28)
+ C_Q_C, C_QDOT_C, C_XI_H, C_XI_GAMMA, C_XI_ALPHA, C_XI_Q, C_XI_V, C_INNOVATION,
+ C_CQ_HAT) = range(29)
 #: The observer covariance (packed upper triangle, :mod:`fahv.control.robust_kernels`).
-C_P = 28
+C_P = 29
 C_THETA = C_P + N_KF_PACKED
 #: Covariance entries of the lift residual and the lift-slope error (robust-term bounds).
 I_P_DD = C_P + packed_index(KF_D, KF_D)
@@ -93,7 +97,7 @@ PARAMETER_NAMES = (
     "phi_min", "phi_max", "de_min", "de_max",
     "alpha_omega_settled", "alpha_sd_ref", "q_engage", "V_engage",
     "consistency_time", "consistency_chi2", "kf_q_d_inflation", "inflation_max",
-    "q_boost", "boost_time", "de_rate_max",
+    "q_boost", "boost_time", "de_rate_max", "trim_on", "trim_margin", "gov_trim", "cq_max", "de_trim0", "de_scale",
 )
 (P_QUASI_STATIC, P_PASSES, P_METHOD,
  P_K_H, P_K_GAMMA, P_K_ALPHA, P_K_Q, P_K_V, P_KAPPA, P_EB_V, P_EB_GAMMA, P_EB_ALPHA, P_EB_Q,
@@ -112,8 +116,9 @@ PARAMETER_NAMES = (
  P_PHI_MIN, P_PHI_MAX, P_DE_MIN, P_DE_MAX,
  P_ALPHA_OMEGA_SETTLED, P_ALPHA_SD_REF, P_Q_ENGAGE, P_V_ENGAGE,
  P_CONSISTENCY_TIME, P_CONSISTENCY_CHI2, P_KF_Q_D_INFLATION, P_INFLATION_MAX,
- P_Q_BOOST, P_BOOST_TIME, P_DE_RATE_MAX) = range(86)
-N_PARAMETERS = 86
+ P_Q_BOOST, P_BOOST_TIME, P_DE_RATE_MAX, P_TRIM_ON, P_TRIM_MARGIN, P_GOV_TRIM, P_CQ_MAX, P_DE_TRIM0,
+ P_DE_SCALE) = range(92)
+N_PARAMETERS = 92
 assert len(PARAMETER_NAMES) == N_PARAMETERS and len(STATE_NAMES) == C_THETA
 
 #: Scratch layout: the covariance and a product (6 x 6 each), premises x2 (2), x3 (3), the
@@ -169,16 +174,19 @@ def _notch(xc, q_m, pc, dxc):
 
 
 @njit(cache=True, error_model="numpy")
-def _altitude_governor(xc, r, pc, dxc):
-    """Governed altitude reference (R6): (h_g, hdot_g, hddot_g, active)."""
+def _altitude_governor(xc, r, pc, hddot_lo, hddot_hi, dxc):
+    """Governed altitude reference (R6): (h_g, hdot_g, hddot_g, active); the acceleration within
+    +-hddot_max and [hddot_lo, hddot_hi], what the trimmable alpha range allows (R6a)."""
     if pc[P_GOV_ON] < 0.5:
         dxc[C_HG] = r[R_HDOT_D]
         dxc[C_HDOT_G] = r[R_HDDOT_D]
         return r[R_HD], r[R_HDOT_D], r[R_HDDOT_D], 0.0
     hm = pc[P_HDOT_MAX]
+    a_hi = min(pc[P_HDDOT_MAX], hddot_hi)
+    a_lo = min(max(-pc[P_HDDOT_MAX], hddot_lo), a_hi)
     dxc[C_HG], dxc[C_HDOT_G], a, act = governor_axis(
         xc[C_HG], xc[C_HDOT_G], r[R_HD], r[R_HDOT_D], r[R_HDDOT_D], pc[P_GOV_OMEGA],
-        pc[P_GOV_ZETA], -pc[P_HDDOT_MAX], pc[P_HDDOT_MAX], -hm, hm, pc[P_GOV_TAU],
+        pc[P_GOV_ZETA], a_lo, a_hi, -hm, hm, pc[P_GOV_TAU],
         pc[P_CATCH_H])
     return xc[C_HG], xc[C_HDOT_G], a, act
 
@@ -198,6 +206,57 @@ def _velocity_governor(xc, r, pc, F_hat_V, g_V, dxc):
         pc[P_GOV_ZETA], -math.inf, math.inf, min(lo, hi), max(lo, hi), pc[P_GOV_TAU],
         pc[P_CATCH_V])
     return xc[C_VG], xc[C_VDOT_G], act
+
+
+@njit(cache=True, error_model="numpy")
+def lift_and_moment_model(qS, V, alpha_hat, gamma_hat, phi_m, delta_e, G, G_lift, sig, d_hat,
+                          g_hat, pc, p_nom):
+    """The laws' model at the estimates (R11): (f_V, F_hat_gamma, G_e, f_q).
+
+    gamma' = G_e alpha + F_hat_gamma with G_e = G_lift + T cos(alpha)/(m V) + s g_hat (R9) and
+    F_hat_gamma = f_gamma + T sin(alpha)/(m V) + (G - G_e) alpha + s (d_hat + g_hat (alpha -
+    alpha_0)): the residuals scaled by s = qbar S/(m V) over its value at engagement (R2)."""
+    f_V, f_gamma, f_q, _, _, _ = control_oriented_model_at(
+        qS, V, alpha_hat, gamma_hat, phi_m, delta_e, pc[P_QUASI_STATIC] > 0.5, p_nom)
+    t_term, t_slope = thrust_lift(qS, V, alpha_hat, gamma_hat, phi_m, p_nom)            # (R9)
+    G_e = G_lift + t_slope + sig * g_hat
+    F_hat_gamma = (f_gamma + t_term + (G - G_e) * alpha_hat
+                   + sig * (d_hat + g_hat * (alpha_hat - pc[P_ALPHA_0])))
+    return f_V, F_hat_gamma, G_e, f_q
+
+
+@njit(cache=True, error_model="numpy")
+def _trim_range(qS, V, xc, pc, p_nom, G, sig, d_hat, y_q, g_q):
+    """Trimmable angle-of-attack range (R4b) and the vertical accelerations it allows (R6a):
+    (alpha_lo, alpha_hi, hddot_lo, hddot_hi).
+
+    The model is taken at the elevator the predictor's servo model has now (R12); the moment's
+    slope in alpha is a one-sided difference (the model is quadratic in alpha)."""
+    alpha_hat = xc[C_ALPHA_HAT]
+    gamma_hat = xc[C_GAMMA_HAT]
+    lo, hi = pc[P_ALPHA_MIN], pc[P_ALPHA_MAX]
+    if pc[P_TRIM_ON] < 0.5:
+        return lo, hi, -math.inf, math.inf
+    qs_on = pc[P_QUASI_STATIC] > 0.5
+    de_m = xc[C_DE_M]
+    G_lift = lift_slope(qS, V, alpha_hat, 0.0, qs_on, p_nom)
+    _, F_hat_gamma, G_e, f_q = lift_and_moment_model(qS, V, alpha_hat, gamma_hat, xc[C_PHI_M],
+                                                     de_m, G, G_lift, sig, d_hat, xc[C_G_HAT],
+                                                     pc, p_nom)
+    _, _, f_q_a, _, _, _ = control_oriented_model_at(qS, V, alpha_hat + TRIM_DALPHA, gamma_hat,
+                                                     xc[C_PHI_M], de_m, qs_on, p_nom)
+    a_lo, a_hi = trim_alpha_bounds(alpha_hat, f_q + y_q, (f_q_a - f_q) / TRIM_DALPHA, g_q,
+                                   pc[P_DE_MIN], pc[P_DE_MAX], pc[P_TRIM_MARGIN], lo, hi,
+                                   TRIM_SLOPE_MIN)
+    if pc[P_GOV_TRIM] < 0.5:
+        return a_lo, a_hi, -math.inf, math.inf
+    gdot = F_hat_gamma + G_e * alpha_hat
+    return (a_lo, a_hi, V * (gdot + G_e * (a_lo - alpha_hat)),
+            V * (gdot + G_e * (a_hi - alpha_hat)))
+
+
+TRIM_DALPHA = 1e-3    # rad: one-sided difference of the moment model (quadratic in alpha)
+TRIM_SLOPE_MIN = 0.5  # elevator per alpha below which the pitch is not unstable enough to bound
 
 
 @njit(cache=True, error_model="numpy")
@@ -255,20 +314,12 @@ def _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, g_V,
     q_d = 0.0
     G_lift = lift_slope(qS, V, alpha_hat, 0.0, pc[P_QUASI_STATIC] > 0.5, p_nom)         # (R9)
     G_e = G_lift
+    f_q = 0.0
     for _ in range(int(pc[P_PASSES])):
-        f_V, f_gamma, f_q, _, _, _ = control_oriented_model_at(
-            qS, V, alpha_hat, gamma_hat, phi_m, de_s, pc[P_QUASI_STATIC] > 0.5, p_nom)
-        t_term, t_slope = thrust_lift(qS, V, alpha_hat, gamma_hat, phi_m, p_nom)        # (R9)
-        G_e = G_lift
-        f_gamma += t_term
-        G_e += t_slope
+        f_V, F_hat_gamma, G_e, f_q = lift_and_moment_model(qS, V, alpha_hat, gamma_hat, phi_m,
+                                                           de_s, G, G_lift, sig, d_hat, g_hat,
+                                                           pc, p_nom)
         F_hat_V = f_V + y_V
-        # lift model G alpha + f_gamma + s (d_hat + g_hat (alpha - alpha_0)),
-        # = G_e alpha + F_hat_gamma
-        # with the residuals scaled by s = qbar S/(m V) over its value at engagement (R2)
-        G_e += sig * g_hat
-        F_hat_gamma = (f_gamma + (G - G_e) * alpha_hat
-                       + sig * (d_hat + g_hat * (alpha_hat - pc[P_ALPHA_0])))
         F_hat_q = f_q + y_q
         alpha_d = alpha_virtual(e_gamma, zb_h, V, 0.0, 0.0, gammadot_c, F_hat_gamma, G_e,  # (36)
                                 pc[P_K_GAMMA], 0.0, eb_gamma, pc[P_KAPPA_GAMMA], pc[P_V_BAR])
@@ -328,10 +379,10 @@ def _observer(xc, y, V, q_f, F_hat_gamma, G, sig, pc, work, dxc):
 
 
 @njit(cache=True, error_model="numpy")
-def _command_filters(xc, pc, gamma_d, gamma_ref, alpha_d, q_d, dxc):
+def _command_filters(xc, pc, gamma_d, gamma_ref, alpha_d, q_d, alpha_lo, alpha_hi, dxc):
     """Limited command filters (R4) of the feedback part of gamma_d, of alpha_d (its bandwidth
-    scheduled by (R4a)) and of q_d: the protection limits (on the whole gamma_c = gamma_ref +
-    filtered feedback)."""
+    scheduled by (R4a), its limits [alpha_lo, alpha_hi] the trimmable range (R4b)) and of q_d:
+    the protection limits (on the whole gamma_c = gamma_ref + filtered feedback)."""
     w_alpha = alpha_filter_omega(xc[I_P_DD], pc[P_ALPHA_OMEGA], pc[P_ALPHA_OMEGA_SETTLED],
                                  pc[P_ALPHA_SD_REF])
     gm = pc[P_GAMMA_MAX]
@@ -340,7 +391,7 @@ def _command_filters(xc, pc, gamma_d, gamma_ref, alpha_d, q_d, dxc):
         -gm - gamma_ref, gm - gamma_ref, pc[P_GAMMA_RATE_MAX])
     dxc[C_ALPHA_C], dxc[C_ALPHADOT_C] = limited_command_filter(
         xc[C_ALPHA_C], xc[C_ALPHADOT_C], alpha_d, w_alpha, pc[P_ALPHA_ZETA],
-        pc[P_ALPHA_MIN], pc[P_ALPHA_MAX], pc[P_ALPHA_RATE_MAX])
+        alpha_lo, alpha_hi, pc[P_ALPHA_RATE_MAX])
     dxc[C_Q_C], dxc[C_QDOT_C] = limited_command_filter(
         xc[C_Q_C], xc[C_QDOT_C], q_d, pc[P_Q_OMEGA], pc[P_Q_ZETA], -pc[P_Q_MAX], pc[P_Q_MAX],
         pc[P_Q_RATE_MAX])
@@ -372,8 +423,8 @@ def _pitch_predictor(xc, q_f, F_hat_q, g_q, de_s, l_q, pc, dxc):
 
 
 @njit(cache=True, error_model="numpy")
-def _adaptation(xc, work, pc, e_pred_V, beta_V, e_pred_q, beta_q, y_obs, L4, phi_s, g_V, M2, M3,
-                dxc):
+def _adaptation(xc, work, pc, e_pred_V, beta_V, e_pred_q, beta_q, y_obs, L4, phi_s, g_V, g_q,
+                M2, M3, dxc):
     """Adaptive laws (R7)-(R8): theta_V and the thrust-effectiveness error c_hat on the velocity
     prediction error (R13) (one normalized regressor [phi_V, phi_s]), theta_gamma (the lift
     residual) on the altitude innovation with the observer's gain L4, theta_q (the moment
@@ -390,9 +441,14 @@ def _adaptation(xc, work, pc, e_pred_V, beta_V, e_pred_q, beta_q, y_obs, L4, phi
     dxc[C_C_HAT] = _project(xc[C_C_HAT], pc[P_C_MAX], dc - pc[P_SIGMA_V] * xc[C_C_HAT])
     projected_law(xc[o + M2:o + 2 * M2], work[w + M2:w + 2 * M2], y_obs, L4, pc[P_SIGMA_GAMMA],
                   pc[P_BOUND_GAMMA], 0.0, dxc[o + M2:o + 2 * M2])
-    projected_law(xc[o + 2 * M2:o + 2 * M2 + M3], work[w + 2 * M2:w + 2 * M2 + M3],
-                  dead_zone(e_pred_q, pc[P_DZ_Q]), beta_q, pc[P_SIGMA_Q], pc[P_BOUND_Q], 0.0,
-                  dxc[o + 2 * M2:o + 2 * M2 + M3])
+    # moment residual and the elevator effectiveness error (R12c): one normalized regressor
+    # [phi_q, x] with x = (delta_e_m - delta_e_0)/scale, the servo model's move from the trim
+    eq = dead_zone(e_pred_q, pc[P_DZ_Q])
+    x = (xc[C_DE_M] - pc[P_DE_TRIM0]) / pc[P_DE_SCALE] if pc[P_CQ_MAX] > 0.0 else 0.0
+    n = projected_law(xc[o + 2 * M2:o + 2 * M2 + M3], work[w + 2 * M2:w + 2 * M2 + M3], eq,
+                      beta_q, pc[P_SIGMA_Q], pc[P_BOUND_Q], x * x, dxc[o + 2 * M2:o + 2 * M2 + M3])
+    dcq = beta_q * eq * x / (g_q * pc[P_DE_SCALE] * n) if pc[P_CQ_MAX] > 0.0 else 0.0
+    dxc[C_CQ_HAT] = _project(xc[C_CQ_HAT], pc[P_CQ_MAX], dcq - pc[P_SIGMA_Q] * xc[C_CQ_HAT])
 
 
 @njit(cache=True, error_model="numpy")
@@ -443,9 +499,16 @@ def robust_step(t, xc, y, r, pc, data, work, u, dxc, diag):
     gamma_hat = xc[C_GAMMA_HAT]
     alpha_hat = xc[C_ALPHA_HAT]
     qS = dynamic_pressure_area(V, xc[C_H_HAT], p_nom)
-    g_V, G, g_q = control_gains_at(qS, V, alpha_hat, p_nom)
+    g_V, G, g_q_nom = control_gains_at(qS, V, alpha_hat, p_nom)
     y_V, d_hat, y_q = _fuzzy_outputs(V, alpha_hat, gamma_hat, xc, pc, data, work)
-    h_g, hdot_g, hddot_g, act_h = _altitude_governor(xc, r, pc, dxc)
+    # elevator effectiveness error (R12c): g_q (1 + c_q) delta_e, the offset at the engagement trim
+    # moved into the moment residual, so c_q = 0 leaves the model unchanged there
+    g_q = g_q_nom * (1.0 + xc[C_CQ_HAT])
+    y_q = y_q - xc[C_CQ_HAT] * g_q_nom * pc[P_DE_TRIM0]
+    alpha_lo, alpha_hi, hddot_lo, hddot_hi = _trim_range(qS, V, xc, pc, p_nom, G,
+                                                         qS / (p_nom[I_M] * V) / pc[P_C_0],
+                                                         d_hat, y_q, g_q)            # (R4b)
+    h_g, hdot_g, hddot_g, act_h = _altitude_governor(xc, r, pc, hddot_lo, hddot_hi, dxc)
     o = work[work.shape[0] - N_OUT:]
     _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, g_V, G, g_q, o)
     _, _, act_V = _velocity_governor(xc, r, pc, o[O_F_HAT_V], g_V * (1.0 + xc[C_C_HAT]), dxc)
@@ -454,7 +517,8 @@ def robust_step(t, xc, y, r, pc, data, work, u, dxc, diag):
     G = o[O_G_E]
     L4 = _observer(xc, y, V, q_f, o[O_F_HAT_GAMMA], G, o[O_SIGMA], pc, work, dxc)
     y_obs = (y[S_H] - xc[C_H_HAT]) / V
-    _command_filters(xc, pc, o[O_GAMMA_D], o[O_GAMMA_REF], o[O_ALPHA_D], o[O_Q_D], dxc)
+    _command_filters(xc, pc, o[O_GAMMA_D], o[O_GAMMA_REF], o[O_ALPHA_D], o[O_Q_D], alpha_lo,
+                     alpha_hi, dxc)
     _compensation(xc, pc, V, G, g_q, g_V, o, dxc)
     phi_s = clip(o[O_PHI_0], pc[P_PHI_MIN], pc[P_PHI_MAX])
     l_V, beta_V = predictor_gains(xc[I_P_DD], pc[P_ALPHA_SD_REF], pc[P_L_V], pc[P_BETA_V],
@@ -468,7 +532,7 @@ def robust_step(t, xc, y, r, pc, data, work, u, dxc, diag):
     e_pred_q = _pitch_predictor(xc, q_f, o[O_F_HAT_Q], g_q, clip(o[O_DE_0], pc[P_DE_MIN],
                                                                    pc[P_DE_MAX]), l_q, pc, dxc)
     _adaptation(xc, work, pc, V - xc[C_V_HAT], beta_V, e_pred_q, beta_q, y_obs, L4, phi_s, g_V,
-                M2, M3, dxc)
+                g_q_nom, M2, M3, dxc)
     if diag.shape[0] > 0:
         _write_diag(diag, xc, y[S_H] - xc[C_H_HAT], q_f, h_g, act_h, act_V, o, d_hat, G, g_q, g_V,
                     M2, M3)
@@ -519,7 +583,7 @@ class RobustController(ControllerBlock):
         return premise_grids(self.settings.fuzzy)
 
     def parameter_array(self, envelope, k_ec: float, G0: float = 0.2, alpha_0: float = 0.0,
-                        c_0: float = 0.03) -> np.ndarray:
+                        c_0: float = 0.03, de_trim0: float = 0.0) -> np.ndarray:
         """The kernel's parameters (:data:`PARAMETER_NAMES`), angles in rad.
 
         ``G0`` is the nominal lift slope (R9) at engagement (1/s) that scales the lift-slope
@@ -575,6 +639,10 @@ class RobustController(ControllerBlock):
             "kf_q_d_inflation": ob.inflation_walk ** 2, "inflation_max": ob.inflation_max,
             "q_boost": ob.pitch_rate_boost, "boost_time": ob.boost_time,
             "de_rate_max": rad(ob.elevator_rate_limit_deg),
+            "trim_on": float(pr.trim_protection), "trim_margin": rad(pr.trim_margin_deg),
+            "gov_trim": float(gv.trim_bound),
+            "cq_max": a.bound_elevator if a.elevator_effectiveness else 0.0,
+            "de_trim0": de_trim0, "de_scale": rad(a.elevator_scale_deg),
         }
         assert set(values) == set(PARAMETER_NAMES)
         return np.array([values[n] for n in PARAMETER_NAMES], dtype=float)
@@ -605,7 +673,7 @@ class RobustController(ControllerBlock):
         G0 = (lift_slope(qS0, y0[S_V], trim.alpha, trim.delta_e, self.settings.quasi_static_bending,
                          p_nom) + thrust_lift(qS0, y0[S_V], trim.alpha, 0.0, trim.phi, p_nom)[1])
         pc = self.parameter_array(envelope, vehicle.k_ec, G0, trim.alpha,
-                                  qS0 / (vehicle["m"] * y0[S_V]))
+                                  qS0 / (vehicle["m"] * y0[S_V]), trim.delta_e)
         p_nom.setflags(write=False)
         data = (p_nom, *fz)
         r0 = np.asarray(r0, float)

@@ -22,7 +22,7 @@ __all__ = ["engagement_boost", "innovation_consistency", "notch_output", "notch_
            "altitude_observer", "limited_command_filter", "compensation_derivative",
            "governor_axis", "dead_zone", "projected_law", "altitude_gain_factor",
            "pitch_rate_predictor", "velocity_observer", "alpha_filter_omega", "predictor_gains",
-           "learning_fraction"]
+           "learning_fraction", "trim_alpha_bounds"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -304,6 +304,30 @@ def engagement_boost(t, factor, duration):
     the first gyro samples; by ``duration`` the elevator is moving and the (R12a) gains apply.
     """
     return 1.0 + (factor - 1.0) * max(0.0, 1.0 - t / duration)
+
+
+@njit(cache=True, error_model="numpy")
+def trim_alpha_bounds(alpha_hat, F_hat_q, M_alpha, g_q, de_min, de_max, margin, lo, hi,
+                      slope_min):
+    """Angle-of-attack range the elevator can trim, equation (R4b).
+
+    The modelled moment F_hat_q + g_q delta_e is balanced at the trim elevator
+    delta_t = -F_hat_q/g_q, which moves with alpha at k_t = -M_alpha/g_q (4-5 deg per deg: the
+    short period is unstable). alpha_c is kept where delta_t stays ``margin`` inside the elevator's
+    limits: [alpha_hat + (de_min + margin - delta_t)/k_t, alpha_hat + (de_max - margin -
+    delta_t)/k_t], within the fixed protection limits [lo, hi]. Beyond it the elevator
+    saturates on the trim and the unstable short period runs away. Where k_t < ``slope_min`` (a
+    stable or neutral pitch) the trim does not run away and [lo, hi] is returned.
+    """
+    k_t = -M_alpha / g_q
+    if k_t < slope_min:
+        return lo, hi
+    delta_t = -F_hat_q / g_q
+    a_lo = max(lo, alpha_hat + (de_min + margin - delta_t) / k_t)
+    a_hi = min(hi, alpha_hat + (de_max - margin - delta_t) / k_t)
+    if a_lo > a_hi:                     # outside [lo, hi]: the fixed limit nearer to the trim
+        a_lo = a_hi = min(max(0.5 * (a_lo + a_hi), lo), hi)
+    return a_lo, a_hi
 
 
 @njit(cache=True, error_model="numpy")

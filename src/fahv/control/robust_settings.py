@@ -149,6 +149,9 @@ class RobustAdaptation:
     bound_q: float = 3.0          # rad/s^2; |moment residual| <= 30 % of each CM term, ~1 rad/s^2
     thrust_effectiveness: bool = True   # also adapt c_hat in g_V (1 + c_hat)
     bound_thrust: float = 0.6     # |c_hat|: twice the 30 % uncertainty of the thrust polynomial
+    elevator_effectiveness: bool = True  # also adapt c_q in g_q (1 + c_q) (R12c)
+    bound_elevator: float = 0.6   # |c_q|: twice the 30 % uncertainty of CM_de
+    elevator_scale_deg: float = 10.0  # deg; regressor (delta_e - delta_e_0)/scale of c_q
 
     def __post_init__(self) -> None:
         _check_fields("adaptation", self, nonnegative=("beta_V", "beta_q", "sigma_V", "sigma_gamma",
@@ -221,9 +224,12 @@ class Protection:
     alpha_rate_max_deg: float = 3.0   # deg/s; |alphadot_c|: a 1 deg correction takes ~0.3 s
     q_max_deg: float = 6.0            # deg/s; |q_c|
     q_rate_max_deg: float = 20.0      # deg/s^2; |qdot_c|: elevator demands within 60 deg/s
+    trim_protection: bool = True      # alpha_c within the range the elevator can trim (R4b)
+    trim_margin_deg: float = 3.0      # deg of elevator kept from the limits for the pitch loop
 
     def __post_init__(self) -> None:
-        _check_fields("protection", self, free=("alpha_min_deg",))
+        _check_fields("protection", self, free=("alpha_min_deg",),
+                      nonnegative=("trim_margin_deg",))
         if not self.alpha_min_deg < self.alpha_max_deg:
             raise ConfigError(f"key 'protection.alpha_min_deg' = {self.alpha_min_deg} must be "
                               f"below 'alpha_max_deg' = {self.alpha_max_deg}")
@@ -268,6 +274,7 @@ class Governor:
     phi_margin: float = 0.03   # fuel-ratio headroom for the velocity feedback
     catch_up_h: float = 6.0    # ft/s^2; catch-up acceleration of a lagging h_g (0.2 g)
     catch_up_V: float = 5.0    # ft/s^2; catch-up acceleration of a lagging V_g
+    trim_bound: bool = True    # h acceleration within what the trimmable alpha range gives (R6a)
 
     def __post_init__(self) -> None:
         _check_fields("governor", self)
