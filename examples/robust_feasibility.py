@@ -38,7 +38,7 @@ ALPHA_MAX_DEG = 10.0       # the envelope's upper angle of attack
 TURN_BACK_DEG = 0.5        # alpha back this far below its start: the divergence is stopped
 
 
-def _recovers(truth, x0, phi0, de0, t_r: float, profile, T: float = 2.5) -> bool:
+def recovers(truth, x0, phi0, de0, t_r: float, profile, T: float = 2.5) -> bool:
     """Nominal trim elevator until t_r, then the nose-down limit: does alpha turn back?"""
     p = truth.to_array()
     el = profile.actuators.elevator
@@ -74,12 +74,12 @@ def _recovers(truth, x0, phi0, de0, t_r: float, profile, T: float = 2.5) -> bool
 
 def reaction_budget(truth, x0, phi0, de0, profile) -> float:
     """Latest t_r (s, to 1 ms) at which full nose-down elevator still recovers; -1 if none."""
-    if not _recovers(truth, x0, phi0, de0, 0.0, profile):
+    if not recovers(truth, x0, phi0, de0, 0.0, profile):
         return -1.0
     lo, hi = 0.0, 1.5
     while hi - lo > 1e-3:
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if _recovers(truth, x0, phi0, de0, mid, profile) else (lo, mid)
+        lo, hi = (mid, hi) if recovers(truth, x0, phi0, de0, mid, profile) else (lo, mid)
     return lo
 
 

@@ -308,3 +308,33 @@ def test_trim_bounded_reference_keeps_a_vehicle_that_cannot_climb(bound):
         assert r.metrics["max_abs_e_h"] > 100.0
     else:
         assert not r.completed and r["t"][-1] > 20.0, r.message
+
+
+def test_lost_draw_is_recoverable_by_its_physics():
+    """The reaction budget of examples/robust_feasibility.py, on the truth's equations of motion
+    alone (scipy, no controller): random30 seed 1 draw 47 (truth trim 17.2 deg), lost by
+    `robust`, turns back if the nose-down elevator limit is commanded by 0.15 s (ideal elevator)
+    or 0.08 s (realistic servo, rate limit and delay), and not if by 0.25 s or 0.11 s
+    (docs/robust.md, "Out of reach": budgets 193 and 91 ms)."""
+    import importlib.util
+    from pathlib import Path
+
+    from fahv.sim.montecarlo import MonteCarloStudy, draw_run
+    from fahv.sim.profiles import load_profile
+    from fahv.vehicle.trim import trim_level
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "robust_feasibility.py"
+    spec = importlib.util.spec_from_file_location("robust_feasibility", path)
+    feas = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(feas)
+    vehicle = default_parameters()
+    sc = paper_scenario()
+    truth, _, _ = draw_run(MonteCarloStudy(n_runs=48, seed=1), 47, vehicle, RobustController(),
+                           sc, None)
+    ist = sc.initial_state
+    x0 = np.array([ist.V, ist.h, ist.gamma, ist.alpha, ist.q, *ist.eta])
+    trim = trim_level(ist.V, ist.h, vehicle)
+    for prof, early, late in (("ideal", 0.15, 0.25), ("realistic", 0.08, 0.11)):
+        p = load_profile(prof)
+        assert feas.recovers(truth, x0, trim.phi, trim.delta_e, early, p), prof
+        assert not feas.recovers(truth, x0, trim.phi, trim.delta_e, late, p), prof
