@@ -226,25 +226,21 @@ def lift_and_moment_model(qS, V, alpha_hat, gamma_hat, phi_m, delta_e, G, G_lift
 
 
 @njit(cache=True, error_model="numpy")
-def _trim_range(qS, V, xc, pc, p_nom, G, sig, d_hat, y_q, g_q):
+def _trim_range(qS, V, xc, pc, p_nom, model, y_q, g_q):
     """Trimmable angle-of-attack range (R4b) and the vertical accelerations it allows (R6a):
     (alpha_lo, alpha_hi, hddot_lo, hddot_hi).
 
-    The model is taken at the elevator the predictor's servo model has now (R12); the moment's
-    slope in alpha is a one-sided difference (the model is quadratic in alpha)."""
+    ``model`` is :func:`lift_and_moment_model` at the elevator the predictor's servo model has
+    now (R12), the laws' first pass; the moment's slope in alpha is a one-sided difference (the
+    model is quadratic in alpha)."""
     alpha_hat = xc[C_ALPHA_HAT]
-    gamma_hat = xc[C_GAMMA_HAT]
     lo, hi = pc[P_ALPHA_MIN], pc[P_ALPHA_MAX]
     if pc[P_TRIM_ON] < 0.5:
         return lo, hi, -math.inf, math.inf
-    qs_on = pc[P_QUASI_STATIC] > 0.5
-    de_m = xc[C_DE_M]
-    G_lift = lift_slope(qS, V, alpha_hat, 0.0, qs_on, p_nom)
-    _, F_hat_gamma, G_e, f_q = lift_and_moment_model(qS, V, alpha_hat, gamma_hat, xc[C_PHI_M],
-                                                     de_m, G, G_lift, sig, d_hat, xc[C_G_HAT],
-                                                     pc, p_nom)
-    _, _, f_q_a, _, _, _ = control_oriented_model_at(qS, V, alpha_hat + TRIM_DALPHA, gamma_hat,
-                                                     xc[C_PHI_M], de_m, qs_on, p_nom)
+    _, F_hat_gamma, G_e, f_q = model
+    _, _, f_q_a, _, _, _ = control_oriented_model_at(qS, V, alpha_hat + TRIM_DALPHA,
+                                                     xc[C_GAMMA_HAT], xc[C_PHI_M], xc[C_DE_M],
+                                                     pc[P_QUASI_STATIC] > 0.5, p_nom)
     a_lo, a_hi = trim_alpha_bounds(alpha_hat, f_q + y_q, (f_q_a - f_q) / TRIM_DALPHA, g_q,
                                    pc[P_DE_MIN], pc[P_DE_MAX], pc[P_TRIM_MARGIN], lo, hi,
                                    TRIM_SLOPE_MIN)
@@ -260,7 +256,8 @@ TRIM_SLOPE_MIN = 0.5  # elevator per alpha below which the pitch is not unstable
 
 
 @njit(cache=True, error_model="numpy")
-def _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, g_V, G, g_q, out):
+def _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, g_V, G, g_q,
+          sig, G_lift, model, out):
     """Virtual controls and commands (35), (36), (38), (40), (42) at the tracking errors, with the
     compensated errors of (R5) in the cross terms; (40) and (42) solved jointly by fixed-point
     passes (drag of the elevator, moment of the thrust).
@@ -271,12 +268,13 @@ def _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, g_V,
     bounds of (36), (38) from the observer's covariance; the altitude gain factor (R10); gamma_c
     as the exact reference part hdot_g/V plus the filtered feedback part. ``out`` receives the
     values named by the ``O_*`` indices below; V_g, Vdot_g are read from the governor states.
+    ``sig`` is s of (R2), ``G_lift`` the lift slope (R9) and ``model`` the first pass's
+    :func:`lift_and_moment_model` (at the servo model's elevator), all computed by the caller.
     """
     gamma_hat = xc[C_GAMMA_HAT]
     alpha_hat = xc[C_ALPHA_HAT]
     kap = pc[P_KAPPA]
     g_hat = xc[C_G_HAT]
-    sig = qS / (p_nom[I_M] * V) / pc[P_C_0]
     # robust-term bounds of (36), (38): the observer's 1-sigma of the lift residual, times n_sigma
     da0 = alpha_hat - pc[P_ALPHA_0]
     sd = sig * math.sqrt(max(xc[I_P_DD] + da0 * da0 * xc[I_P_GG], 0.0))
@@ -312,13 +310,14 @@ def _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, g_V,
     F_hat_q = 0.0
     alpha_d = 0.0
     q_d = 0.0
-    G_lift = lift_slope(qS, V, alpha_hat, 0.0, pc[P_QUASI_STATIC] > 0.5, p_nom)         # (R9)
     G_e = G_lift
-    f_q = 0.0
-    for _ in range(int(pc[P_PASSES])):
-        f_V, F_hat_gamma, G_e, f_q = lift_and_moment_model(qS, V, alpha_hat, gamma_hat, phi_m,
-                                                           de_s, G, G_lift, sig, d_hat, g_hat,
-                                                           pc, p_nom)
+    for k in range(int(pc[P_PASSES])):
+        if k == 0:
+            f_V, F_hat_gamma, G_e, f_q = model
+        else:
+            f_V, F_hat_gamma, G_e, f_q = lift_and_moment_model(qS, V, alpha_hat, gamma_hat,
+                                                               phi_m, de_s, G, G_lift, sig,
+                                                               d_hat, g_hat, pc, p_nom)
         F_hat_V = f_V + y_V
         F_hat_q = f_q + y_q
         alpha_d = alpha_virtual(e_gamma, zb_h, V, 0.0, 0.0, gammadot_c, F_hat_gamma, G_e,  # (36)
@@ -505,12 +504,17 @@ def robust_step(t, xc, y, r, pc, data, work, u, dxc, diag):
     # moved into the moment residual, so c_q = 0 leaves the model unchanged there
     g_q = g_q_nom * (1.0 + xc[C_CQ_HAT])
     y_q = y_q - xc[C_CQ_HAT] * g_q_nom * pc[P_DE_TRIM0]
-    alpha_lo, alpha_hi, hddot_lo, hddot_hi = _trim_range(qS, V, xc, pc, p_nom, G,
-                                                         qS / (p_nom[I_M] * V) / pc[P_C_0],
-                                                         d_hat, y_q, g_q)            # (R4b)
+    sig = qS / (p_nom[I_M] * V) / pc[P_C_0]
+    G_lift = lift_slope(qS, V, alpha_hat, 0.0, pc[P_QUASI_STATIC] > 0.5, p_nom)         # (R9)
+    # the laws' model at the servo model's elevator: the first fixed-point pass and (R4b)
+    model = lift_and_moment_model(qS, V, alpha_hat, gamma_hat, xc[C_PHI_M], xc[C_DE_M], G,
+                                  G_lift, sig, d_hat, xc[C_G_HAT], pc, p_nom)
+    alpha_lo, alpha_hi, hddot_lo, hddot_hi = _trim_range(qS, V, xc, pc, p_nom, model, y_q,
+                                                         g_q)                        # (R4b)
     h_g, hdot_g, hddot_g, act_h = _altitude_governor(xc, r, pc, hddot_lo, hddot_hi, dxc)
     o = work[work.shape[0] - N_OUT:]
-    _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, g_V, G, g_q, o)
+    _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, g_V, G, g_q, sig,
+          G_lift, model, o)
     _, _, act_V = _velocity_governor(xc, r, pc, o[O_F_HAT_V], g_V * (1.0 + xc[C_C_HAT]), dxc)
     u[0] = o[O_PHI_0]
     u[1] = o[O_DE_0]
