@@ -9,7 +9,8 @@ For each draw ``SEED:INDEX`` of the paper scenario it prints:
    computed on the truth's equations of motion alone (no controller), with an instant elevator
    (``ideal``) and with the ``realistic`` profile's servo, rate limit and one-sample delay. A
    positive budget means some admissible elevator history keeps the vehicle;
-3. the ``robust`` controller's outcome in both profiles with its nominal model, with the truth's
+3. the ``robust`` (or, with ``--controller robust-ins``, the ``robust-ins``) controller's
+   outcome in both profiles with its nominal model, with the truth's
    pitching-moment coefficients (CM_*) in its model, with only the truth's elevator
    effectiveness (CM_de) and with the whole truth model: which knowledge the controller lacks.
 
@@ -25,6 +26,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from fahv.control.robust import RobustController
+from fahv.control.robust_settings import load_robust
 from fahv.sim.montecarlo import MonteCarloStudy, draw_run, run_seed
 from fahv.sim.profiles import load_profile
 from fahv.sim.run import prepare, run_prepared
@@ -83,10 +85,12 @@ def reaction_budget(truth, x0, phi0, de0, profile) -> float:
     return lo
 
 
-def outcome(model, truth, seed, index, scenario, profile_name) -> str:
-    """'kept' or 'lost at t s' for robust flying ``truth`` with ``model`` as its known model."""
-    run = prepare(model, RobustController(), scenario, profile=load_profile(profile_name),
-                  truth=truth, noise_key=(seed, index), check_step=False)
+def outcome(model, truth, seed, index, scenario, profile_name, preset: str = "robust") -> str:
+    """'kept' or 'lost at t s' for ``preset`` (``robust`` or ``robust-ins``) flying ``truth``
+    with ``model`` as its known model."""
+    run = prepare(model, RobustController(load_robust(preset)), scenario,
+                  profile=load_profile(profile_name), truth=truth, noise_key=(seed, index),
+                  check_step=False)
     r = run_prepared(run)
     return "kept" if r.completed else f"lost at {r.t[-1]:.2f} s"
 
@@ -94,6 +98,8 @@ def outcome(model, truth, seed, index, scenario, profile_name) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("draws", nargs="+", help="SEED:INDEX of a random30 draw")
+    ap.add_argument("--controller", default="robust", choices=("robust", "robust-ins"),
+                    help="the preset flown in the model columns")
     args = ap.parse_args()
     vehicle = default_parameters()
     sc = paper_scenario()
@@ -119,7 +125,8 @@ def main() -> None:
                    for p in profiles.values()]
         budget = " / ".join("none" if b < 0 else f"{1000 * b:.0f}" for b in budgets)
         for prof in profiles:
-            cells = [outcome(m, truth, seed, index, sc, prof) for m in models.values()]
+            cells = [outcome(m, truth, seed, index, sc, prof, args.controller)
+                     for m in models.values()]
             print(f"| {seed}:{index} | {trim_de:.1f} | {budget} | {prof} | " + " | ".join(cells)
                   + " |", flush=True)
 

@@ -7,7 +7,8 @@ with ``robust`` and, side by side, the paper's presets; (2) the manoeuvre librar
 ``--out`` (finished Monte Carlo batches are kept there: a second call resumes).
 
 Run: ``python examples/robust_study.py --runs 1000`` (about 40 minutes on 2 cores);
-``--runs 50 --skip-library`` for a quick look. Settings are tuned on development seeds
+``--runs 50 --skip-library`` for a quick look; ``--controller robust-ins`` for the preset that
+also reads the inertial vertical velocity. Settings are tuned on development seeds
 (``--seed 11 --seed 12 --runs 200``), never on the reported seeds 1 and 2.
 """
 
@@ -57,14 +58,14 @@ def paper_cases(presets) -> list[dict]:
     return rows
 
 
-def library() -> list[dict]:
-    """Item 2: the manoeuvre library with ``robust``."""
+def library(controller: str = "robust") -> list[dict]:
+    """Item 2: the manoeuvre library with ``controller``."""
     rows = []
     for name in LIBRARY:
         for prof in PROFILES:
             for case in CASES:
                 sc = load_scenario(name).replace(uncertainty=case)
-                rows.append(_row(name, case, prof, simulate(controller="robust", scenario=sc,
+                rows.append(_row(name, case, prof, simulate(controller=controller, scenario=sc,
                                                            profile=prof)))
     return rows
 
@@ -94,15 +95,15 @@ def truth_trim_elevator(runs: int, seed: int) -> list[float]:
     return out
 
 
-def monte_carlo(runs: int, seeds, out: Path) -> list[dict]:
-    """Item 3: random30 with ``robust``, per profile and seed, split by the sign of the net
+def monte_carlo(runs: int, seeds, out: Path, controller: str = "robust") -> list[dict]:
+    """Item 3: random30 with ``controller``, per profile and seed, split by the sign of the net
     direct lift and by the truth's trim elevator (:data:`TRIM_BINS`)."""
     trims = {seed: truth_trim_elevator(runs, seed) for seed in seeds}
     rows = []
     for prof in PROFILES:
         for seed in seeds:
             t0 = time.perf_counter()
-            res = run_monte_carlo(runs, seed=seed, controller="robust", profile=prof,
+            res = run_monte_carlo(runs, seed=seed, controller=controller, profile=prof,
                                   out_dir=out / f"mc_{prof}_seed{seed}", progress=False)
             recs = res.runs
             lost = [r for r in recs if r["status"] != "completed"]
@@ -171,24 +172,28 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path("results/robust_study"))
     ap.add_argument("--skip-library", action="store_true")
     ap.add_argument("--skip-mc", action="store_true")
+    ap.add_argument("--controller", default="robust", choices=("robust", "robust-ins"))
     args = ap.parse_args()
+    ctrl = args.controller
     seeds = args.seed or [1, 2]
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
-    report = [f"# Robust controller study\n\nmachine: {platform.processor() or platform.machine()}"
+    machine = platform.processor() or platform.machine()
+    report = [f"# Robust controller study ({ctrl})\n\nmachine: {machine}"
               f", {platform.system()} {platform.release()}, Python {platform.python_version()}\n"]
-    rows = paper_cases(["robust", "default", "full-scaled", "paper", "nominal-backstepping"])
+    ours = [ctrl] + (["robust"] if ctrl != "robust" else [])
+    rows = paper_cases(ours + ["default", "full-scaled", "paper", "nominal-backstepping"])
     (out / "paper.json").write_text(json.dumps(rows, indent=1))
-    report += ["## 1. Paper scenario (robust, and the paper's presets side by side)\n",
+    report += [f"## 1. Paper scenario ({ctrl}, and the paper's presets side by side)\n",
                _md_cases(rows, True)]
     if not args.skip_library:
-        rows = library()
+        rows = library(ctrl)
         (out / "library.json").write_text(json.dumps(rows, indent=1))
-        report += ["## 2. Manoeuvre library (robust)\n", _md_cases(rows, False)]
+        report += [f"## 2. Manoeuvre library ({ctrl})\n", _md_cases(rows, False)]
     if not args.skip_mc:
-        rows = monte_carlo(args.runs, seeds, out)
+        rows = monte_carlo(args.runs, seeds, out, ctrl)
         (out / "montecarlo.json").write_text(json.dumps(rows, indent=1, default=str))
-        report += ["## 3. random30 Monte Carlo (robust)\n", _md_mc(rows)]
+        report += [f"## 3. random30 Monte Carlo ({ctrl})\n", _md_mc(rows)]
     (out / "report.md").write_text("\n".join(report))
     print("\n".join(report))
     print(f"wrote {out / 'report.md'}")

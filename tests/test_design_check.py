@@ -68,7 +68,7 @@ def test_g_gamma_bounds_by_hand():
 @pytest.fixture(scope="module")
 def checks():
     return {p: check_design(p, n_truths=20)
-            for p in ("default", "nominal-backstepping", "robust")}
+            for p in ("default", "nominal-backstepping", "robust", "robust-ins")}
 
 
 def test_default_preset_satisfies_the_theorem(checks):
@@ -105,6 +105,12 @@ def test_robust_uses_its_observer(checks):
     assert any("ours" in n for n in chk.notes)
     text = render_design_check(chk)
     assert "robust" in text and "n/a" in text
+
+
+def test_robust_ins_checks_the_observer_with_hdot(checks):
+    chk = checks["robust-ins"]
+    assert "hdot" in chk.observer and "hdot" not in checks["robust"].observer
+    assert chk.conditions[0].name == "(a, b) robust observer" and chk.all_hold
 
 
 def test_cli_check_design(tmp_path):

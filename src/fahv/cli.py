@@ -290,7 +290,9 @@ def reproduce(
 @app.command()
 def simulate(
     controller: str = typer.Option("default", "--controller",
-                                   help="Preset (default, full-scaled, paper, nominal-backstepping) or TOML file."),
+                                   help="Preset (default, full-scaled, paper, nominal-backstepping, "
+                                        "type1, state-feedback, lqr-scheduled, robust, robust-ins) "
+                                        "or TOML file."),
     scenario: str = typer.Option("paper", "--scenario", help="'paper' or a scenario TOML file."),
     params: Optional[Path] = typer.Option(None, "--params", help="TOML parameter file."),
     uncertainty: Optional[str] = typer.Option(
@@ -534,7 +536,7 @@ def main() -> None:
 def check_design_command(
     controller: list[str] = typer.Option(
         [], "--controller", help="Preset name (repeat); default: every shipped preset (default, "
-                                 "full-scaled, paper, nominal-backstepping, robust)."),
+                                 "full-scaled, paper, nominal-backstepping, robust, robust-ins)."),
     json_path: Optional[Path] = typer.Option(None, "--json", help="Also write the results as JSON."),
 ) -> None:
     """Check presets against the stability theorem of Section VI: g_gamma bounds, the gain
@@ -544,7 +546,8 @@ def check_design_command(
     from fahv.design_check import check_design, render_design_check, to_jsonable
     from fahv.sim.results import atomic_write
 
-    names = controller or ["default", "full-scaled", "paper", "nominal-backstepping", "robust"]
+    names = controller or ["default", "full-scaled", "paper", "nominal-backstepping", "robust",
+                           "robust-ins"]
     results = []
     with _user_errors():
         for name in names:

@@ -380,7 +380,9 @@ def _view_fuzzy(settings) -> dict:
 def _view_robust(settings) -> dict:
     g, ad, ob = settings.gains, settings.adaptation, settings.observer
     # the lift channel learns with the observer's gain; alpha shares it (F_alpha = -F_gamma)
-    return {"observer": "robust Kalman-Bucy (R2)-(R3)", "k_o": math.nan,
+    label = ("robust Kalman-Bucy (R2)-(R3b), h and hdot" if ob.vertical_velocity
+             else "robust Kalman-Bucy (R2)-(R3)")
+    return {"observer": label, "k_o": math.nan,
             "gains": {"k_h": g.k_h, "k_gamma": g.k_gamma, "k_alpha": g.k_alpha, "k_q": g.k_q,
                       "k_V": g.k_V},
             "sigma": {"V": ad.sigma_V, "gamma": ad.sigma_gamma, "q": ad.sigma_q},
@@ -398,7 +400,8 @@ def robust_observer_rates(settings, g_lo: float, g_hi: float, V: float = 7846.4)
 
     The observable part (y, gamma, the attitude-residual combination, bias) over g in
     [g_lo, g_hi] with the observer's model equal to the truth and with the truth's lift slope
-    +-30 % off the model's.
+    +-30 % off the model's; measured are y (R2) and, with ``observer.vertical_velocity``, gamma
+    (R2b).
 
     Parameters
     ----------
@@ -418,17 +421,20 @@ def robust_observer_rates(settings, g_lo: float, g_hi: float, V: float = 7846.4)
 
     ob = settings.observer
     r = ob.altitude_noise ** 2 * ob.sample_time / V ** 2
+    r_z = ob.vertical_velocity_noise ** 2 * ob.sample_time / V ** 2
+    n_y = 2 if ob.vertical_velocity else 1
+    R = np.diag([r, r_z][:n_y])
     q_b = math.radians(ob.bias_walk_deg) ** 2 if ob.estimate_bias else 1e-30
     cases = []
     for G in np.linspace(g_lo, g_hi, 5):
         # observable reduced model: [y, gamma, w = G theta + d, b]
         A = np.array([[0.0, 1.0, 0.0, 0.0], [0.0, -G, 1.0, 0.0], [0.0, 0.0, 0.0, -G],
                       [0.0, 0.0, 0.0, 0.0]])
-        C = np.array([[1.0, 0.0, 0.0, 0.0]])
+        C = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])[:n_y]
         Q = np.diag([0.0, 0.0, ob.lift_walk ** 2 + G * G * math.radians(ob.gyro_noise_deg) ** 2
                      * ob.sample_time, q_b])
-        P = solve_continuous_are(A.T, C.T, Q + 1e-30 * np.eye(4), np.array([[r]]))
-        L = P @ C.T / r
+        P = solve_continuous_are(A.T, C.T, Q + 1e-30 * np.eye(4), R)
+        L = P @ C.T @ np.linalg.inv(R)
         for factor in (0.7, 1.0, 1.3):
             At = A.copy()
             At[1, 1] = -G * factor
@@ -445,7 +451,7 @@ def check_design(controller: str = "default", *, vehicle=None, envelope=None, sc
     ----------
     controller : str
         Preset name (``default``, ``full-scaled``, ``paper``, ``nominal-backstepping``,
-        ``robust``) or a settings file of the paper's controller.
+        ``robust``, ``robust-ins``) or a settings file of the paper's controller.
     vehicle : VehicleParameters, optional
         Nominal set (default: the shipped one).
     envelope : Envelope, optional
@@ -482,8 +488,8 @@ def check_design(controller: str = "default", *, vehicle=None, envelope=None, sc
         notes.append("robust (ours): the theorem's observer conditions (a), (b) are replaced by "
                      "the decay of its own observer; beta_gamma is the observer's gain")
     elif block is not None:
-        raise ConfigError(f"the design checker knows the paper's controller and 'robust', not "
-                          f"{controller!r}")
+        raise ConfigError("the design checker knows the paper's controller and the robust "
+                          f"presets ('robust', 'robust-ins'), not {controller!r}")
     else:
         settings = load_controller(controller)
         view = _view_fuzzy(settings)

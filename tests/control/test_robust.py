@@ -24,8 +24,9 @@ def test_shipped_preset_is_the_documented_defaults():
     assert "ours" in shipped.description
 
 
-def test_every_value_of_the_preset_file_has_a_comment():
-    ref = resources.files("fahv") / "data" / "presets" / "robust.toml"
+@pytest.mark.parametrize("preset", ["robust", "robust-ins"])
+def test_every_value_of_the_preset_file_has_a_comment(preset):
+    ref = resources.files("fahv") / "data" / "presets" / f"{preset}.toml"
     lines = ref.read_text().splitlines()
     values = [ln for ln in lines if "=" in ln and not ln.startswith(("#", "[", "name", "desc"))]
     assert len(values) > 60
@@ -133,6 +134,41 @@ def test_predictor_engagement_schedule_in_the_kernel(axis):
     assert fast0[c_hat] - slow0[c_hat] == pytest.approx(boost * pc[p_l] * e, rel=1e-9)
 
 
+@pytest.mark.parametrize("feedforward", [False, True])
+def test_moment_feedforward_in_the_kernel(feedforward):
+    """(R12d) in the kernel: with the moment feedforward the elevator law cancels the
+    predictor's injection l_q e as well as the learnt moment: at a prediction error e the
+    command moves by about -l_q e/g_q; without it the command ignores e (the predictor still
+    learns from it)."""
+    from fahv.control.robust import C_Q_HAT, D_G_Q, D_MOMENT_FF, I_P_DD, P_L_Q, P_MOMENT_FF
+    from fahv.sim.loop import Z_CTRL
+    from fahv.vehicle.sensors import N_SENSORS, S_Q, true_signals
+    sc = paper_scenario(commands__V_step=0.0, commands__h_step=0.0, duration=20.0)
+    run = prepare(None, "robust-ins", sc, profile="ideal")
+    pc, data = run.ctrl
+    y = np.zeros(N_SENSORS)
+    true_signals(run.z0[:11], y)
+    r = np.array([y[0], 0.0, 0.0, y[1], 0.0, 0.0])
+    work = np.zeros(int(run.blocks[4][12]))
+    p = pc.copy()
+    p[P_MOMENT_FF] = float(feedforward)
+    de = {}
+    for e in (0.0, 0.002):                 # rad/s: the truth pitches up faster than modelled
+        xc = run.z0[Z_CTRL:].copy()
+        xc[C_Q_HAT] = y[S_Q] - e
+        xc[I_P_DD] = 0.0                   # lift learnt, t = 1 s: l_q without (R12a), (R12b)
+        u, dxc, diag = np.zeros(2), np.zeros(xc.size), np.zeros(len(DIAG_NAMES))
+        robust_step(1.0, xc, y, r, p, data, work, u, dxc, diag)
+        de[e] = u[1]
+        w = diag[D_MOMENT_FF]
+        assert w == (pytest.approx(pc[P_L_Q] * e, rel=1e-9) if feedforward else 0.0)
+    shift = de[0.002] - de[0.0]
+    if feedforward:
+        assert shift == pytest.approx(-pc[P_L_Q] * 0.002 / diag[D_G_Q], rel=0.05)
+    else:
+        assert shift == 0.0
+
+
 def test_eigenvalues_cover_the_fast_filters():
     ev = RobustController().eigenvalues()
     # the fastest: the pitch-rate predictor at t = 0, l_q x engagement x boost (R12b) = 80 1/s
@@ -142,15 +178,17 @@ def test_eigenvalues_cover_the_fast_filters():
     assert any(abs(abs(e) - 21.35) < 1e-6 for e in ev)   # the notch poles
 
 
-def test_sampled_50_hz_flies():
+@pytest.mark.parametrize("preset", ["robust", "robust-ins"])
+def test_sampled_50_hz_flies(preset):
     """A 50 Hz flight computer (the realism study's element): the observer's covariance (R3) is
     integrated by one RK4 step per 20 ms sample; its first decay 2 x 36 1/s stays inside RK4's
-    stability region (it went non-finite within 0.1 s with a 1 ft initial altitude sigma)."""
+    stability region (it went non-finite within 0.1 s with a 1 ft initial altitude sigma); with
+    the vertical velocity (R3b) and the moment feedforward (R12d) too."""
     from fahv.sim.profiles import profile_preset
 
     prof = profile_preset("ideal").with_overrides(
         {"flight_computer": {"mode": "sampled", "rate": 50.0}})
-    r = simulate(controller="robust", scenario=paper_scenario(uncertainty="minus30",
+    r = simulate(controller=preset, scenario=paper_scenario(uncertainty="minus30",
                                                               duration=20.0), profile=prof)
     assert r.completed, r.message
     assert r.metrics["max_abs_e_h"] < 5.0
@@ -168,6 +206,14 @@ def paper_runs():
 @pytest.mark.parametrize("case", ["nominal", "plus30", "minus30"])
 def test_paper_scenario_meets_every_requirement(paper_runs, prof, case):
     r = paper_runs[(prof, case)]
+    assert r.completed, r.message
+    assert failed_names(check_requirements(r.metrics, case)) == []
+
+
+@pytest.mark.parametrize("prof", ["ideal", "realistic"])
+@pytest.mark.parametrize("case", ["nominal", "plus30", "minus30"])
+def test_ins_preset_meets_every_requirement_of_the_paper_scenario(prof, case):
+    r = simulate(controller="robust-ins", scenario=paper_scenario(uncertainty=case), profile=prof)
     assert r.completed, r.message
     assert failed_names(check_requirements(r.metrics, case)) == []
 
@@ -202,11 +248,12 @@ def test_short_monte_carlo_realistic():
     assert np.mean(ok) >= 0.6
 
 
+@pytest.mark.parametrize("preset", ["robust", "robust-ins"])
 @pytest.mark.parametrize("prof", ["ideal", "realistic"])
-def test_fastest_prefilters_are_governed_not_lost(prof):
+def test_fastest_prefilters_are_governed_not_lost(prof, preset):
     """0.1 rad/s prefilters: the governor keeps the vehicle; only tracking during the governed
     phase (and what it entails) fails."""
-    r = simulate(controller="robust", scenario=load_scenario("paper-prefilters-0.1"), profile=prof)
+    r = simulate(controller=preset, scenario=load_scenario("paper-prefilters-0.1"), profile=prof)
     assert r.completed, r.message
     failed = set(failed_names(check_requirements(r.metrics, "nominal")))
     assert failed <= {"altitude_tracking_settled", "altitude_tracking_run",
@@ -222,8 +269,9 @@ LIBRARY = ["descent", "climb", "climb-decelerating", "descent-accelerating",
 @pytest.mark.parametrize("prof", ["ideal", "realistic"])
 @pytest.mark.parametrize("case", ["nominal", "plus30", "minus30"])
 @pytest.mark.parametrize("name", LIBRARY)
-def test_library_no_vehicle_lost(name, case, prof):
-    r = simulate(controller="robust", scenario=load_scenario(name).replace(uncertainty=case),
+@pytest.mark.parametrize("preset", ["robust", "robust-ins"])
+def test_library_no_vehicle_lost(name, case, prof, preset):
+    r = simulate(controller=preset, scenario=load_scenario(name).replace(uncertainty=case),
                  profile=prof)
     assert r.completed, r.message
     assert math.isfinite(r.metrics["rms_q_hp_final_deg"])
@@ -232,12 +280,13 @@ def test_library_no_vehicle_lost(name, case, prof):
 @pytest.mark.slow
 @pytest.mark.xfail(reason="targets of issue 13 not reached: docs/robust.md, 'Out of reach'",
                    strict=False)
+@pytest.mark.parametrize("preset", ["robust", "robust-ins"])
 @pytest.mark.parametrize("prof, target", [("ideal", 0.95), ("realistic", 0.90)])
-def test_monte_carlo_targets(prof, target):
+def test_monte_carlo_targets(prof, target, preset):
     """random30, 1000 draws, seed 1: no vehicle lost and the issue's success rate."""
     from fahv.sim.montecarlo import run_monte_carlo
 
-    res = run_monte_carlo(1000, seed=1, controller="robust", profile=prof, progress=False)
+    res = run_monte_carlo(1000, seed=1, controller=preset, profile=prof, progress=False)
     assert all(r["status"] == "completed" for r in res.runs)
     assert res.success_rate >= target
 
@@ -264,14 +313,17 @@ def test_innovation_test_keeps_a_drifting_observer(walk):
         assert drift > 5.0 and alpha_error > 0.5, (drift, alpha_error)
 
 
-def _draw(seed: int, index: int, settings, duration: float):
+def _draw(seed: int, index: int, settings, duration: float, profile: str = "ideal"):
+    """Draw ``index`` of a random30 study with ``seed``, flown as the study flies it (its truth
+    and its noise), for ``duration`` s."""
     from fahv.sim.montecarlo import MonteCarloStudy, draw_run
+    from fahv.sim.run import run_prepared
 
     sc = paper_scenario(duration=duration)
     truth, _, _ = draw_run(MonteCarloStudy(n_runs=index + 1, seed=seed), index,
                            default_parameters(), settings, sc, None)
-    return simulate(controller=RobustController(settings), scenario=sc, truth=truth,
-                    profile="ideal")
+    return run_prepared(prepare(None, RobustController(settings), sc, truth=truth,
+                                profile=profile, noise_key=(seed, index)))
 
 
 @pytest.mark.parametrize("adapt", [True, False])
@@ -338,3 +390,78 @@ def test_lost_draw_is_recoverable_by_its_physics():
         p = load_profile(prof)
         assert feas.recovers(truth, x0, trim.phi, trim.delta_e, early, p), prof
         assert not feas.recovers(truth, x0, trim.phi, trim.delta_e, late, p), prof
+
+
+def test_ins_preset_differs_in_five_keys():
+    """``robust-ins`` is ``robust`` with the inertial vertical velocity in its observer (R2b),
+    the moment feedforward (R12d) and the two outer-loop gains that measured gamma allows."""
+    import dataclasses
+
+    base, ins = load_robust("robust"), load_robust("robust-ins")
+    assert "robust-ins" in block_preset_names()
+    assert not base.observer.vertical_velocity and ins.observer.vertical_velocity
+    assert not base.observer.moment_feedforward and ins.observer.moment_feedforward
+    ob, g = base.observer, base.gains
+    same_observer = dataclasses.replace(ins.observer, vertical_velocity=False,
+                                        moment_feedforward=False,
+                                        initial_gamma_deg=ob.initial_gamma_deg)
+    assert same_observer == ob
+    assert dataclasses.replace(ins.gains, k_gamma=g.k_gamma,
+                               altitude_gain_max=g.altitude_gain_max) == g
+    assert dataclasses.replace(ins, name=base.name, description=base.description,
+                               observer=ob, gains=g) == base
+    # its first vertical-velocity gain is one the 50 Hz flight computer's RK4 integrates
+    assert -min(e.real for e in RobustController(ins).eigenvalues()) <= 80.0
+
+
+def test_vertical_velocity_gain_is_checked():
+    with pytest.raises(ConfigError, match=r"observer\.initial_gamma_deg.*vertical_velocity_noise"):
+        RobustSettings().replace(observer__vertical_velocity=True, observer__initial_gamma_deg=0.01)
+
+
+def test_robust_reads_only_V_h_q():
+    """``robust`` never reads the hdot channel (a 50 ft/s bias on it changes nothing);
+    ``robust-ins`` does."""
+    from fahv.sim.profiles import profile_preset
+
+    bad = profile_preset("realistic").with_overrides({"sensors": {"hdot": {"bias": 50.0}}})
+    sc = paper_scenario(duration=2.0, settle_time=1.0)
+    for name, reads in (("robust", False), ("robust-ins", True)):
+        a = simulate(controller=name, scenario=sc, profile="realistic")
+        b = simulate(controller=name, scenario=sc, profile=bad)
+        assert np.array_equal(a["h"], b["h"]) is not reads, name
+
+
+@pytest.mark.parametrize("name", ["robust", "robust-ins"])
+def test_vertical_velocity_removes_the_noisy_start_transient(name):
+    """(R2b)-(R3b) in the loop: random30 seed 1 draw 19, realistic profile. From h alone the lift
+    error at engagement is found through 1 ft of altitude noise, and the start transient
+    exceeds the 5 ft of the run requirement; with the 0.1 ft/s vertical velocity it is found
+    within a fraction of a second and the transient stays under 1 ft."""
+    r = _draw(1, 19, load_robust(name), 12.0, "realistic")
+    assert r.completed, r.message
+    e_h = r.metrics["max_abs_e_h"]
+    if name == "robust":
+        assert e_h > 5.0, e_h
+    else:
+        assert e_h < 1.0, e_h
+
+
+@pytest.mark.parametrize("feedforward", [True, False])
+@pytest.mark.parametrize("prof, seed, index", [("ideal", 2, 84), ("realistic", 11, 96)])
+def test_moment_feedforward_keeps_an_off_trim_start(prof, seed, index, feedforward):
+    """(R12d) in the loop, ``robust-ins``: random30 draws whose truth pitches up at engagement
+    (seed 2 draw 84, ideal loop; development seed 11 draw 96, realistic loop, reaction budget
+    85 ms) are lost within 1.2 s when the elevator law waits for the moment residual to be
+    learnt; cancelling the predictor's injection at once keeps them."""
+    import dataclasses
+
+    s = load_robust("robust-ins")
+    s = dataclasses.replace(s, observer=dataclasses.replace(s.observer,
+                                                            moment_feedforward=feedforward))
+    r = _draw(seed, index, s, 12.0, prof)
+    if feedforward:
+        assert r.completed, r.message
+        assert np.abs(r["moment_feedforward"][r["t"] < 0.5]).max() > 0.1   # rad/s^2 at the start
+    else:
+        assert not r.completed and r["t"][-1] < 1.2, r.message

@@ -133,6 +133,65 @@ def test_altitude_observer_R2_by_hand():
     assert dg + da == pytest.approx(qf - bh + 3e-10 / r * e_ref)
 
 
+def test_riccati_R3b_adds_the_vertical_velocity_row():
+    """(R3) + (R3b) is the matrix Riccati equation with both measurement rows, y and gamma."""
+    rng = np.random.default_rng(5)
+    M = rng.normal(size=(6, 6))
+    P = M @ M.T * 1e-6
+    G, s, ar, r, r_z = 0.2, 1.1, 0.004, 1.6e-10, 1.5e-11
+    q = np.array([0.0, 0.0, 3e-10, 2.5e-11, 4e-8, 3e-14])
+    dpacked = np.zeros(21)
+    rk.riccati_derivative(P, G, s, ar, q, r, np.zeros((6, 6)), dpacked)
+    rk.riccati_vertical_velocity(P, 1.0 / r_z, dpacked)
+    A, C = _riccati_matrices(G, s, ar)
+    C2 = np.vstack([C, np.eye(6)[1]])
+    R_inv = np.diag([1.0 / r, 1.0 / r_z])
+    ref = A @ P + P @ A.T + np.diag(q) - P @ C2.T @ R_inv @ C2 @ P
+    got = np.zeros((6, 6))
+    rk.unpack_covariance(dpacked, got)
+    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+
+
+def test_riccati_R3b_steady_state_is_the_algebraic_solution():
+    """With h and hdot measured, the steady state of (R3)-(R3b) is scipy's CARE solution, and
+    its gamma variance is below the altitude-only one."""
+    G, r, r_z = 0.2, 1.6e-10, 1.5e-11
+    A = np.array([[0.0, 1.0, 0.0], [0.0, -G, 1.0], [0.0, 0.0, 0.0]])   # y, gamma, d
+    C = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    Q = np.diag([0.0, 0.0, 2.5e-11])
+    P3 = solve_continuous_are(A.T, C.T, Q, np.diag([r, r_z]))
+    P1 = solve_continuous_are(A.T, C[:1].T, Q, np.array([[r]]))
+    assert P3[1, 1] < 0.5 * P1[1, 1]
+    P = np.zeros((6, 6))
+    idx = [0, 1, 3]
+    for i, a in enumerate(idx):
+        for j, b in enumerate(idx):
+            P[a, b] = P3[i, j]
+    dpacked = np.zeros(21)
+    rk.riccati_derivative(P, G, 1.0, 0.0, np.array([0, 0, 0, 2.5e-11, 0, 0.0]), r,
+                          np.zeros((6, 6)), dpacked)
+    rk.riccati_vertical_velocity(P, 1.0 / r_z, dpacked)
+    out = np.zeros((6, 6))
+    rk.unpack_covariance(dpacked, out)
+    assert np.abs(out).max() < 1e-9 * np.abs(P3).max()
+
+
+def test_vertical_velocity_injection_R2b_by_hand():
+    P = np.zeros((6, 6))
+    P[:, 1] = P[1, :] = [1e-10, 3e-10, 2e-10, 4e-12, 5e-9, -1e-13]
+    w_z = 1.0 / 1.5e-11
+    hdot, gh, V = 12.0, 0.001, 8000.0
+    e = hdot / V - math.sin(gh)
+    dh, dg, da, db, dd, dl = rk.vertical_velocity_injection(hdot, gh, V, P, w_z)
+    assert dh == pytest.approx(V * 1e-10 * w_z * e)
+    assert dg == pytest.approx(3e-10 * w_z * e)
+    assert da == pytest.approx((2e-10 - 3e-10) * w_z * e)
+    assert (db, dd, dl) == (pytest.approx(-1e-13 * w_z * e), pytest.approx(4e-12 * w_z * e),
+                            pytest.approx(5e-9 * w_z * e))
+    # a measured hdot equal to V sin(gamma_hat) leaves the estimates as they are
+    assert rk.vertical_velocity_injection(V * math.sin(gh), gh, V, P, w_z) == (0.0,) * 6
+
+
 def test_limited_command_filter_R4():
     # unlimited: the paper's linear filter w^2 (u - x) - 2 z w x'
     d1, d2 = rk.limited_command_filter(0.1, 0.3, 0.2, 10.0, 0.9, -1.0, 1.0, 100.0)

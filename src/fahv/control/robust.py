@@ -15,7 +15,9 @@ velocity law (42) (the same kernels as :mod:`fahv.control.backstepping`); IT2 fu
   altitude's acceleration within what the trimmable alpha range allows (R6a);
 - an estimate of the elevator's effectiveness next to the moment residual (R12c);
 - adaptive laws with normalized regressors, dead-zones and projection onto boxes (R7)-(R8);
-- a notch on the measured pitch rate at the first bending mode (R1).
+- a notch on the measured pitch rate at the first bending mode (R1);
+- optionally (the ``robust-ins`` preset) an inertial vertical velocity fused in the observer
+  (R2b)-(R3b) and the pitch-rate predictor's injection cancelled by the elevator law (R12d).
 
 Controller state ``xc``: :data:`STATE_NAMES`, then the weights theta_V, theta_gamma (the lift
 residual, learned by the observer) and theta_q.
@@ -41,13 +43,14 @@ from fahv.control.robust_kernels import (
     altitude_gain_factor, altitude_observer, compensation_derivative, dead_zone, engagement_boost,
     governor_axis, innovation_consistency, lift_slope, limited_command_filter, notch_derivatives,
     notch_output, packed_index, pitch_rate_predictor, predictor_gains, projected_law,
-    riccati_derivative, thrust_lift, trim_alpha_bounds, unpack_covariance, velocity_observer)
+    riccati_derivative, riccati_vertical_velocity, thrust_lift, trim_alpha_bounds,
+    unpack_covariance, velocity_observer, vertical_velocity_injection)
 from fahv.control.robust_settings import RobustSettings, load_robust
 from fahv.fuzzy.kernels import it2_output, it2_work_size
 from fahv.fuzzy.system import method_code
 from fahv.vehicle.actuators import clip
 from fahv.vehicle.parameters import I_M
-from fahv.vehicle.sensors import S_H, S_Q, S_V
+from fahv.vehicle.sensors import S_H, S_HDOT, S_Q, S_V
 
 __all__ = ["RobustController", "robust_step", "STATE_NAMES", "DIAG_NAMES", "PARAMETER_NAMES"]
 
@@ -73,11 +76,13 @@ I_P_GG = C_P + packed_index(KF_G, KF_G)
 DIAG_NAMES = ("innovation_h", "q_f", "h_g_ref", "V_g_ref", "governor_h", "governor_V",
               "gamma_d", "alpha_d", "q_d", "e_h_hat", "e_gamma", "e_alpha", "e_q", "e_V_hat",
               "delta_e_0", "phi_0", "lift_residual", "F_hat_V", "F_hat_gamma", "F_hat_q",
-              "g_gamma", "g_q", "g_V", "theta_norm_V", "theta_norm_gamma", "theta_norm_q")
+              "g_gamma", "g_q", "g_V", "theta_norm_V", "theta_norm_gamma", "theta_norm_q",
+              "moment_feedforward")
 (D_INNOVATION_H, D_Q_F, D_H_G, D_V_G, D_GOVERNOR_H, D_GOVERNOR_V,
  D_GAMMA_D, D_ALPHA_D, D_Q_D, D_E_H, D_E_GAMMA, D_E_ALPHA, D_E_Q, D_E_V,
  D_DELTA_E_0, D_PHI_0, D_LIFT_RESIDUAL, D_F_HAT_V, D_F_HAT_GAMMA, D_F_HAT_Q,
- D_G_GAMMA, D_G_Q, D_G_V, D_THETA_NORM_V, D_THETA_NORM_GAMMA, D_THETA_NORM_Q) = range(26)
+ D_G_GAMMA, D_G_Q, D_G_V, D_THETA_NORM_V, D_THETA_NORM_GAMMA, D_THETA_NORM_Q,
+ D_MOMENT_FF) = range(27)
 
 PARAMETER_NAMES = (
     "quasi_static", "passes", "method",
@@ -98,6 +103,7 @@ PARAMETER_NAMES = (
     "alpha_omega_settled", "alpha_sd_ref", "q_engage", "V_engage",
     "consistency_time", "consistency_chi2", "kf_q_d_inflation", "inflation_max",
     "q_boost", "boost_time", "de_rate_max", "trim_on", "trim_margin", "gov_trim", "cq_max", "de_trim0", "de_scale",
+    "r_hdot_inv", "moment_ff",
 )
 (P_QUASI_STATIC, P_PASSES, P_METHOD,
  P_K_H, P_K_GAMMA, P_K_ALPHA, P_K_Q, P_K_V, P_KAPPA, P_EB_V, P_EB_GAMMA, P_EB_ALPHA, P_EB_Q,
@@ -117,8 +123,8 @@ PARAMETER_NAMES = (
  P_ALPHA_OMEGA_SETTLED, P_ALPHA_SD_REF, P_Q_ENGAGE, P_V_ENGAGE,
  P_CONSISTENCY_TIME, P_CONSISTENCY_CHI2, P_KF_Q_D_INFLATION, P_INFLATION_MAX,
  P_Q_BOOST, P_BOOST_TIME, P_DE_RATE_MAX, P_TRIM_ON, P_TRIM_MARGIN, P_GOV_TRIM, P_CQ_MAX, P_DE_TRIM0,
- P_DE_SCALE) = range(92)
-N_PARAMETERS = 92
+ P_DE_SCALE, P_R_HDOT_INV, P_MOMENT_FF) = range(94)
+N_PARAMETERS = 94
 assert len(PARAMETER_NAMES) == N_PARAMETERS and len(STATE_NAMES) == C_THETA
 
 #: Scratch layout: the covariance and a product (6 x 6 each), premises x2 (2), x3 (3), the
@@ -256,7 +262,7 @@ TRIM_SLOPE_MIN = 0.5  # elevator per alpha below which the pitch is not unstable
 
 
 @njit(cache=True, error_model="numpy")
-def _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, g_V, G, g_q,
+def _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, w_q, g_V, G, g_q,
           sig, G_lift, model, out):
     """Virtual controls and commands (35), (36), (38), (40), (42) at the tracking errors, with the
     compensated errors of (R5) in the cross terms; (40) and (42) solved jointly by fixed-point
@@ -269,7 +275,8 @@ def _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, g_V,
     as the exact reference part hdot_g/V plus the filtered feedback part. ``out`` receives the
     values named by the ``O_*`` indices below; V_g, Vdot_g are read from the governor states.
     ``sig`` is s of (R2), ``G_lift`` the lift slope (R9) and ``model`` the first pass's
-    :func:`lift_and_moment_model` (at the servo model's elevator), all computed by the caller.
+    :func:`lift_and_moment_model` (at the servo model's elevator), all computed by the caller;
+    ``w_q`` the moment not yet learnt that (40) cancels besides F_hat_q (R12d).
     """
     gamma_hat = xc[C_GAMMA_HAT]
     alpha_hat = xc[C_ALPHA_HAT]
@@ -324,8 +331,8 @@ def _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, g_V,
                                 pc[P_K_GAMMA], 0.0, eb_gamma, pc[P_KAPPA_GAMMA], pc[P_V_BAR])
         q_d = q_virtual(e_alpha, zb_gamma, alpha_hat, xc[C_ALPHADOT_C], -F_hat_gamma, G_e,
                         pc[P_K_ALPHA], eb_alpha, pc[P_KAPPA_ALPHA])                       # (38)
-        de_0 = elevator_law(e_q, zb_alpha, xc[C_QDOT_C], F_hat_q, g_q, pc[P_K_Q], pc[P_EB_Q],
-                            kap)                                                          # (40)
+        de_0 = elevator_law(e_q, zb_alpha, xc[C_QDOT_C], F_hat_q + w_q, g_q, pc[P_K_Q],
+                            pc[P_EB_Q], kap)                                     # (40), (R12d)
         de_s = clip(de_0, pc[P_DE_MIN], pc[P_DE_MAX])
         f_V, _, _, _, _, _ = control_oriented_model_at(                  # drag at the new delta_e
             qS, V, alpha_hat, gamma_hat, phi_m, de_s, pc[P_QUASI_STATIC] > 0.5, p_nom)
@@ -354,7 +361,8 @@ def _project(x, bound, dx):
 
 @njit(cache=True, error_model="numpy")
 def _observer(xc, y, V, q_f, F_hat_gamma, G, sig, pc, work, dxc):
-    """Observer (R2) and its covariance (R3) into ``dxc``; returns the lift-residual gain L_d.
+    """Observer (R2)-(R2b) and its covariance (R3)-(R3b) into ``dxc``; returns the lift
+    residual's learning term (its gain times the innovations).
 
     ``G`` is the modelled lift slope (nominal plus the estimated error g_hat), ``F_hat_gamma``
     the rest of the modelled flight-path rate."""
@@ -366,15 +374,28 @@ def _observer(xc, y, V, q_f, F_hat_gamma, G, sig, pc, work, dxc):
     (dxc[C_H_HAT], dxc[C_GAMMA_HAT], dxc[C_ALPHA_HAT], db, e, L_d, L_g) = altitude_observer(
         y[S_H], xc[C_H_HAT], xc[C_GAMMA_HAT], alpha_hat, xc[C_B_HAT], V, q_f,
         F_hat_gamma + G * alpha_hat, P, r_y)
+    dd = L_d * e
+    dg = L_g * e
     riccati_derivative(P, G, sig, alpha_hat - pc[P_ALPHA_0], pc[P_KF_Q:P_KF_Q + N_KF], r_y, AP,
                        dxc[C_P:C_P + N_KF_PACKED])
+    if pc[P_R_HDOT_INV] > 0.0:                                                         # (R2b)
+        w_z = pc[P_R_HDOT_INV] * V * V
+        zh, zg, za, zb, zd, zl = vertical_velocity_injection(y[S_HDOT], xc[C_GAMMA_HAT], V, P,
+                                                             w_z)
+        dxc[C_H_HAT] += zh
+        dxc[C_GAMMA_HAT] += zg
+        dxc[C_ALPHA_HAT] += za
+        db += zb
+        dd += zd
+        dg += zl
+        riccati_vertical_velocity(P, w_z, dxc[C_P:C_P + N_KF_PACKED])                 # (R3b)
     dxc[C_INNOVATION], excess = innovation_consistency(
         xc[C_INNOVATION], y[S_H] - xc[C_H_HAT], V * V * P[KF_Y, KF_Y], pc[P_R_H],
         pc[P_CONSISTENCY_TIME], pc[P_CONSISTENCY_CHI2], pc[P_INFLATION_MAX])
     dxc[I_P_DD] += pc[P_KF_Q_D_INFLATION] * excess                                    # (R3a)
     dxc[C_B_HAT] = _project(xc[C_B_HAT], pc[P_B_MAX], db)
-    dxc[C_G_HAT] = _project(xc[C_G_HAT], pc[P_G_MAX], L_g * e)
-    return L_d
+    dxc[C_G_HAT] = _project(xc[C_G_HAT], pc[P_G_MAX], dg)
+    return dd
 
 
 @njit(cache=True, error_model="numpy")
@@ -422,11 +443,11 @@ def _pitch_predictor(xc, q_f, F_hat_q, g_q, de_s, l_q, pc, dxc):
 
 
 @njit(cache=True, error_model="numpy")
-def _adaptation(xc, work, pc, e_pred_V, beta_V, e_pred_q, beta_q, y_obs, L4, phi_s, g_V, g_q,
+def _adaptation(xc, work, pc, e_pred_V, beta_V, e_pred_q, beta_q, lift_drive, phi_s, g_V, g_q,
                 M2, M3, dxc):
     """Adaptive laws (R7)-(R8): theta_V and the thrust-effectiveness error c_hat on the velocity
     prediction error (R13) (one normalized regressor [phi_V, phi_s]), theta_gamma (the lift
-    residual) on the altitude innovation with the observer's gain L4, theta_q (the moment
+    residual) on the observer's innovations times its gains (``lift_drive``), theta_q (the moment
     residual) on the pitch-rate prediction error (R12); ``beta_V``, ``beta_q`` the gains
     scheduled by (R12a). Prediction errors measure the model's error, not a loop's lag behind a
     fast command."""
@@ -438,8 +459,8 @@ def _adaptation(xc, work, pc, e_pred_V, beta_V, e_pred_q, beta_q, y_obs, L4, phi
                       pc[P_BOUND_V], extra, dxc[o:o + M2])
     dc = beta_V * eV * phi_s / (g_V * n) if extra > 0.0 else 0.0
     dxc[C_C_HAT] = _project(xc[C_C_HAT], pc[P_C_MAX], dc - pc[P_SIGMA_V] * xc[C_C_HAT])
-    projected_law(xc[o + M2:o + 2 * M2], work[w + M2:w + 2 * M2], y_obs, L4, pc[P_SIGMA_GAMMA],
-                  pc[P_BOUND_GAMMA], 0.0, dxc[o + M2:o + 2 * M2])
+    projected_law(xc[o + M2:o + 2 * M2], work[w + M2:w + 2 * M2], lift_drive, 1.0,
+                  pc[P_SIGMA_GAMMA], pc[P_BOUND_GAMMA], 0.0, dxc[o + M2:o + 2 * M2])
     # moment residual and the elevator effectiveness error (R12c): one normalized regressor
     # [phi_q, x] with x = (delta_e_m - delta_e_0)/scale, the servo model's move from the trim
     eq = dead_zone(e_pred_q, pc[P_DZ_Q])
@@ -485,8 +506,9 @@ def _write_diag(diag, xc, e_obs, q_f, h_g, act_h, act_V, o, d_hat, G, g_q, g_V, 
 def robust_step(t, xc, y, r, pc, data, work, u, dxc, diag):
     """The robust controller kernel (contract of :mod:`fahv.control.base`).
 
-    Notch (R1), observer (R2)-(R3), governor (R6), the laws (35)-(42) at the governed references,
-    limited command filters (R4), compensating signals (R5), adaptive laws (R7)-(R8). The
+    Notch (R1), observer (R2)-(R3b), governor (R6), the laws (35)-(42) at the governed references
+    (with the moment feedforward (R12d) if on), limited command filters (R4), compensating
+    signals (R5), adaptive laws (R7)-(R8). The
     commands are returned as computed (the actuators apply their limits); the compensating
     signals account for the limits.
     """
@@ -509,18 +531,22 @@ def robust_step(t, xc, y, r, pc, data, work, u, dxc, diag):
     # the laws' model at the servo model's elevator: the first fixed-point pass and (R4b)
     model = lift_and_moment_model(qS, V, alpha_hat, gamma_hat, xc[C_PHI_M], xc[C_DE_M], G,
                                   G_lift, sig, d_hat, xc[C_G_HAT], pc, p_nom)
-    alpha_lo, alpha_hi, hddot_lo, hddot_hi = _trim_range(qS, V, xc, pc, p_nom, model, y_q,
+    l_q, beta_q = predictor_gains(xc[I_P_DD], pc[P_ALPHA_SD_REF], pc[P_L_Q], pc[P_BETA_Q],
+                                  pc[P_Q_ENGAGE],                                        # (R12a)
+                                  engagement_boost(t, pc[P_Q_BOOST], pc[P_BOOST_TIME]))  # (R12b)
+    # the predictor's injection: the moment the model does not explain yet (R12d)
+    w_q = l_q * ((q_f - xc[C_B_HAT]) - xc[C_Q_HAT]) if pc[P_MOMENT_FF] > 0.5 else 0.0
+    alpha_lo, alpha_hi, hddot_lo, hddot_hi = _trim_range(qS, V, xc, pc, p_nom, model, y_q + w_q,
                                                          g_q)                        # (R4b)
     h_g, hdot_g, hddot_g, act_h = _altitude_governor(xc, r, pc, hddot_lo, hddot_hi, dxc)
     o = work[work.shape[0] - N_OUT:]
-    _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, g_V, G, g_q, sig,
-          G_lift, model, o)
+    _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, w_q, g_V, G, g_q,
+          sig, G_lift, model, o)
     _, _, act_V = _velocity_governor(xc, r, pc, o[O_F_HAT_V], g_V * (1.0 + xc[C_C_HAT]), dxc)
     u[0] = o[O_PHI_0]
     u[1] = o[O_DE_0]
     G = o[O_G_E]
-    L4 = _observer(xc, y, V, q_f, o[O_F_HAT_GAMMA], G, o[O_SIGMA], pc, work, dxc)
-    y_obs = (y[S_H] - xc[C_H_HAT]) / V
+    lift_drive = _observer(xc, y, V, q_f, o[O_F_HAT_GAMMA], G, o[O_SIGMA], pc, work, dxc)
     _command_filters(xc, pc, o[O_GAMMA_D], o[O_GAMMA_REF], o[O_ALPHA_D], o[O_Q_D], alpha_lo,
                      alpha_hi, dxc)
     _compensation(xc, pc, V, G, g_q, g_V, o, dxc)
@@ -530,16 +556,14 @@ def robust_step(t, xc, y, r, pc, data, work, u, dxc, diag):
     dxc[C_V_HAT], dxc[C_PHI_M] = velocity_observer(
         V, xc[C_V_HAT], xc[C_PHI_M], o[O_F_HAT_V], g_V * (1.0 + xc[C_C_HAT]), phi_s, l_V,
         pc[P_TAU_PHI])                                                                   # (R13)
-    l_q, beta_q = predictor_gains(xc[I_P_DD], pc[P_ALPHA_SD_REF], pc[P_L_Q], pc[P_BETA_Q],
-                                  pc[P_Q_ENGAGE],                                        # (R12a)
-                                  engagement_boost(t, pc[P_Q_BOOST], pc[P_BOOST_TIME]))  # (R12b)
     e_pred_q = _pitch_predictor(xc, q_f, o[O_F_HAT_Q], g_q, clip(o[O_DE_0], pc[P_DE_MIN],
                                                                    pc[P_DE_MAX]), l_q, pc, dxc)
-    _adaptation(xc, work, pc, V - xc[C_V_HAT], beta_V, e_pred_q, beta_q, y_obs, L4, phi_s, g_V,
+    _adaptation(xc, work, pc, V - xc[C_V_HAT], beta_V, e_pred_q, beta_q, lift_drive, phi_s, g_V,
                 g_q_nom, M2, M3, dxc)
     if diag.shape[0] > 0:
         _write_diag(diag, xc, y[S_H] - xc[C_H_HAT], q_f, h_g, act_h, act_V, o, d_hat, G, g_q, g_V,
                     M2, M3)
+        diag[D_MOMENT_FF] = w_q
 
 
 @njit(cache=True, error_model="numpy")
@@ -647,6 +671,9 @@ class RobustController(ControllerBlock):
             "gov_trim": float(gv.trim_bound),
             "cq_max": a.bound_elevator if a.elevator_effectiveness else 0.0,
             "de_trim0": de_trim0, "de_scale": rad(a.elevator_scale_deg),
+            "r_hdot_inv": (1.0 / (ob.vertical_velocity_noise ** 2 * ob.sample_time)
+                           if ob.vertical_velocity else 0.0),
+            "moment_ff": float(ob.moment_feedforward),
         }
         assert set(values) == set(PARAMETER_NAMES)
         return np.array([values[n] for n in PARAMETER_NAMES], dtype=float)
@@ -736,8 +763,10 @@ class RobustController(ControllerBlock):
                     complex(-ob.velocity_gain),
                     complex(-ob.velocity_gain * ob.velocity_engagement),
                     complex(-1.0 / ob.fuel_time_constant)])
-        # the observer's fastest pole at engagement: the innovation of h_hat
+        # the observer's fastest pole at engagement: the innovation of h_hat (and of hdot, R2b)
         out.append(complex(-(ob.initial_altitude / ob.altitude_noise) ** 2 / ob.sample_time))
+        if ob.vertical_velocity:
+            out.append(complex(-ob.vertical_velocity_rate(s.gains.V_bar)))
         return out
 
     def describe(self) -> dict:
@@ -748,3 +777,4 @@ class RobustController(ControllerBlock):
 
 
 register_preset("robust", lambda: RobustController(load_robust("robust")))
+register_preset("robust-ins", lambda: RobustController(load_robust("robust-ins")))

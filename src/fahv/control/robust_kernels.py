@@ -22,7 +22,8 @@ __all__ = ["engagement_boost", "innovation_consistency", "notch_output", "notch_
            "altitude_observer", "limited_command_filter", "compensation_derivative",
            "governor_axis", "dead_zone", "projected_law", "altitude_gain_factor",
            "pitch_rate_predictor", "velocity_observer", "alpha_filter_omega", "predictor_gains",
-           "learning_fraction", "trim_alpha_bounds"]
+           "learning_fraction", "trim_alpha_bounds", "riccati_vertical_velocity",
+           "vertical_velocity_injection"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -252,6 +253,43 @@ def altitude_observer(h_m, h_hat, gamma_hat, alpha_hat, b_hat, V, q_f, gamma_rat
     da = (q_f - b_hat) - gamma_rate + (Lt - Lg) * e
     db = P[KF_B, KF_Y] / r_y * e
     return dh, dg, da, db, e, P[KF_D, KF_Y] / r_y, P[KF_G, KF_Y] / r_y
+
+
+@njit(cache=True, error_model="numpy")
+def riccati_vertical_velocity(P, w_z, dpacked):
+    """The covariance term of an inertial vertical-velocity measurement, equation (R3b).
+
+    With z = hdot_m/V = sin(gamma) (the measurement row C_z = e_gamma, noise intensity r_z rad^2
+    s) the Kalman-Bucy filter's covariance derivative gains -P C_z^T C_z P/r_z: subtracts
+    P[i, gamma] P[j, gamma] ``w_z`` (w_z = 1/r_z) from the packed derivative ``dpacked`` of
+    :func:`riccati_derivative`.
+    """
+    for i in range(N_KF):
+        for j in range(i, N_KF):
+            dpacked[packed_index(i, j)] -= P[i, KF_GAMMA] * P[j, KF_GAMMA] * w_z
+
+
+@njit(cache=True, error_model="numpy")
+def vertical_velocity_injection(hdot_m, gamma_hat, V, P, w_z):
+    """Output injection of an inertial vertical velocity into the observer, equation (R2b).
+
+    With the innovation e_z = hdot_m/V - sin(gamma_hat) and the gains L_z = P[:, gamma] w_z of
+    :func:`riccati_vertical_velocity`, the terms added to (R2)::
+
+        h_hat' += V L_z,y e_z,   gamma_hat' += L_z,gamma e_z,
+        alpha_hat' += (L_z,theta - L_z,gamma) e_z,   b_hat' += L_z,b e_z
+
+    and to the lift residual's and the lift-slope error's learning L_z,d e_z, L_z,g e_z.
+
+    Returns
+    -------
+    (dh, dgamma, dalpha, db, dd, dg)
+    """
+    e = hdot_m / V - math.sin(gamma_hat)
+    k = w_z * e
+    return (V * P[KF_Y, KF_GAMMA] * k, P[KF_GAMMA, KF_GAMMA] * k,
+            (P[KF_THETA, KF_GAMMA] - P[KF_GAMMA, KF_GAMMA]) * k, P[KF_B, KF_GAMMA] * k,
+            P[KF_D, KF_GAMMA] * k, P[KF_G, KF_GAMMA] * k)
 
 
 @njit(cache=True, error_model="numpy")

@@ -10,6 +10,7 @@ Every field is ours; its unit and the reason for its value are in the comment be
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -21,7 +22,7 @@ __all__ = ["RobustGains", "RobustObserver", "RobustAdaptation", "RobustFuzzy", "
            "ROBUST_PRESETS"]
 
 #: The shipped settings files of the robust controller (``data/presets/<name>.toml``).
-ROBUST_PRESETS = ("robust",)
+ROBUST_PRESETS = ("robust", "robust-ins")
 TYPE_REDUCTION_METHODS = ("exact", "km", "ekm", "eiasc", "nie-tan", "wu-mendel")
 
 
@@ -110,6 +111,15 @@ class RobustObserver:
     consistency_threshold: float = 3.0   # sigmas of the averaged innovation before the walk grows
     inflation_walk: float = 5e-5      # rad/s per sqrt(s): lift walk added per unit excess (R3a)
     inflation_max: float = 4.0        # the most the excess reaches: the added walk at most 2 x
+    vertical_velocity: bool = False   # fuse an inertial vertical velocity (the hdot sensor) (R2b)
+    vertical_velocity_noise: float = 1.0   # ft/s per sample: its design noise, 10 x an INS (R3b)
+    moment_feedforward: bool = False  # predictor's l_q e in (40), (R4b): unlearnt moment (R12d)
+
+    def vertical_velocity_rate(self, V: float) -> float:
+        """The first gain of the vertical-velocity innovation (1/s) at speed ``V`` (ft/s):
+        (V sigma_gamma(0)/vertical_velocity_noise)^2/sample_time (R3b)."""
+        sd = V * math.radians(self.initial_gamma_deg) / self.vertical_velocity_noise
+        return sd * sd / self.sample_time
 
     def __post_init__(self) -> None:
         _check_fields("observer", self, nonnegative=("inflation_walk",))
@@ -124,6 +134,15 @@ class RobustObserver:
                               f"innovation gain {rate:.0f} 1/s exceeds 70 1/s (RK4 of the "
                               "covariance at 50 Hz); allowed: (initial_altitude/altitude_noise)^2"
                               "/sample_time <= 70")
+        if self.vertical_velocity:
+            rate = self.vertical_velocity_rate(10000.0)
+            if rate > 70.0:
+                raise ConfigError(
+                    f"keys 'observer.initial_gamma_deg' = {self.initial_gamma_deg} and "
+                    f"'observer.vertical_velocity_noise' = {self.vertical_velocity_noise}: the "
+                    f"first vertical-velocity gain {rate:.0f} 1/s at 10000 ft/s exceeds 70 1/s "
+                    "(RK4 of the covariance at 50 Hz); allowed: (10000 ft/s x initial_gamma "
+                    "(rad)/vertical_velocity_noise)^2/sample_time <= 70")
 
 
 @dataclass(frozen=True)
