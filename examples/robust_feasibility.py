@@ -26,7 +26,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from fahv.control.robust import RobustController
-from fahv.control.robust_settings import load_robust
+from fahv.control.robust_settings import ROBUST_PRESETS, load_robust
 from fahv.sim.montecarlo import MonteCarloStudy, draw_run, run_seed
 from fahv.sim.profiles import load_profile
 from fahv.sim.run import prepare, run_prepared
@@ -98,7 +98,7 @@ def outcome(model, truth, seed, index, scenario, profile_name, preset: str = "ro
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("draws", nargs="+", help="SEED:INDEX of a random30 draw")
-    ap.add_argument("--controller", default="robust", choices=("robust", "robust-ins"),
+    ap.add_argument("--controller", default="robust", choices=ROBUST_PRESETS,
                     help="the preset flown in the model columns")
     args = ap.parse_args()
     vehicle = default_parameters()

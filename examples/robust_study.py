@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fahv.control.robust_settings import ROBUST_PRESETS
 from fahv.sim.montecarlo import run_monte_carlo
 from fahv.sim.requirements import check_requirements, failed_names
 from fahv.sim.run import simulate
@@ -172,7 +173,7 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path("results/robust_study"))
     ap.add_argument("--skip-library", action="store_true")
     ap.add_argument("--skip-mc", action="store_true")
-    ap.add_argument("--controller", default="robust", choices=("robust", "robust-ins"))
+    ap.add_argument("--controller", default="robust", choices=ROBUST_PRESETS)
     args = ap.parse_args()
     ctrl = args.controller
     seeds = args.seed or [1, 2]

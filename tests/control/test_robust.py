@@ -64,18 +64,25 @@ def test_preset_registered_and_labelled_ours():
     assert STATE_NAMES[C_ALPHA_HAT] == "alpha_hat"
 
 
-def test_controller_is_at_rest_at_a_level_trim():
-    """No commands change and no estimate moves at the nominal trim with a constant reference."""
-    sc = paper_scenario(commands__V_step=0.0, commands__h_step=0.0, duration=20.0)
-    run = prepare(None, "robust", sc, profile="ideal")
-    pc, data = run.ctrl
-    from fahv.sim.loop import Z_CTRL
+def _kernel_at_trim(preset: str):
+    """The kernel's inputs at the nominal level trim with a constant reference: the prepared run,
+    its parameters and data, the sensor vector, the reference and the scratch."""
     from fahv.vehicle.sensors import N_SENSORS, true_signals
-    xc = run.z0[Z_CTRL:].copy()
+    sc = paper_scenario(commands__V_step=0.0, commands__h_step=0.0, duration=20.0)
+    run = prepare(None, preset, sc, profile="ideal")
+    pc, data = run.ctrl
     y = np.zeros(N_SENSORS)
     true_signals(run.z0[:11], y)
     r = np.array([y[0], 0.0, 0.0, y[1], 0.0, 0.0])
     work = np.zeros(int(run.blocks[4][12]))
+    return run, pc, data, y, r, work
+
+
+def test_controller_is_at_rest_at_a_level_trim():
+    """No commands change and no estimate moves at the nominal trim with a constant reference."""
+    from fahv.sim.loop import Z_CTRL
+    run, pc, data, y, r, work = _kernel_at_trim("robust")
+    xc = run.z0[Z_CTRL:].copy()
     u, dxc, diag = np.zeros(2), np.zeros(xc.size), np.zeros(len(DIAG_NAMES))
     robust_step(0.0, xc, y, r, pc, data, work, u, dxc, diag)
     from fahv.vehicle.trim import trim_level
@@ -98,14 +105,7 @@ def test_predictor_engagement_schedule_in_the_kernel(axis):
     from fahv.control.robust import (C_Q_HAT, C_THETA, C_V_HAT, I_P_DD, P_L_Q, P_L_V,
                                      P_Q_BOOST, P_Q_ENGAGE, P_V_ENGAGE)
     from fahv.sim.loop import Z_CTRL
-    from fahv.vehicle.sensors import N_SENSORS, true_signals
-    sc = paper_scenario(commands__V_step=0.0, commands__h_step=0.0, duration=20.0)
-    run = prepare(None, "robust", sc, profile="ideal")
-    pc, data = run.ctrl
-    y = np.zeros(N_SENSORS)
-    true_signals(run.z0[:11], y)
-    r = np.array([y[0], 0.0, 0.0, y[1], 0.0, 0.0])
-    work = np.zeros(int(run.blocks[4][12]))
+    run, pc, data, y, r, work = _kernel_at_trim("robust")
     # a prediction error beyond the dead-zone: rad/s (q) or ft/s (V)
     c_hat, c_y, p_l, p_k, e = ((C_Q_HAT, 2, P_L_Q, P_Q_ENGAGE, 0.01) if axis == "q" else
                                (C_V_HAT, 0, P_L_V, P_V_ENGAGE, 0.5))
@@ -142,14 +142,8 @@ def test_moment_feedforward_in_the_kernel(feedforward):
     learns from it)."""
     from fahv.control.robust import C_Q_HAT, D_G_Q, D_MOMENT_FF, I_P_DD, P_L_Q, P_MOMENT_FF
     from fahv.sim.loop import Z_CTRL
-    from fahv.vehicle.sensors import N_SENSORS, S_Q, true_signals
-    sc = paper_scenario(commands__V_step=0.0, commands__h_step=0.0, duration=20.0)
-    run = prepare(None, "robust-ins", sc, profile="ideal")
-    pc, data = run.ctrl
-    y = np.zeros(N_SENSORS)
-    true_signals(run.z0[:11], y)
-    r = np.array([y[0], 0.0, 0.0, y[1], 0.0, 0.0])
-    work = np.zeros(int(run.blocks[4][12]))
+    from fahv.vehicle.sensors import S_Q
+    run, pc, data, y, r, work = _kernel_at_trim("robust-ins")
     p = pc.copy()
     p[P_MOMENT_FF] = float(feedforward)
     de = {}

@@ -102,8 +102,14 @@ def test_riccati_steady_state_is_the_algebraic_solution():
     C = np.array([[1.0, 0.0, 0.0]])
     Q = np.diag([0.0, 0.0, 2.5e-11])
     P3 = solve_continuous_are(A.T, C.T, Q, np.array([[r]]))
+    assert np.abs(_reduced_riccati_derivative(P3, G, r)).max() < 1e-9 * np.abs(P3).max()
+
+
+def _reduced_riccati_derivative(P3, G, r, r_z=None):
+    """(R3) (and (R3b) with ``r_z``) at the covariance ``P3`` of the reduced model [y, gamma, d],
+    embedded in the kernel's six states (theta, g, b uncoupled): the 6 x 6 derivative."""
     P = np.zeros((6, 6))
-    idx = [0, 1, 3]                  # y, gamma, d in the kernel's order; theta, g, b uncoupled
+    idx = [0, 1, 3]                  # y, gamma, d in the kernel's order
     for i, a in enumerate(idx):
         for j, b in enumerate(idx):
             P[a, b] = P3[i, j]
@@ -111,9 +117,11 @@ def test_riccati_steady_state_is_the_algebraic_solution():
     # theta and g absent: G (theta - gamma) with P_theta = 0 contributes -G P_gamma only
     rk.riccati_derivative(P, G, 1.0, 0.0, np.array([0, 0, 0, 2.5e-11, 0, 0.0]), r,
                           np.zeros((6, 6)), dpacked)
+    if r_z is not None:
+        rk.riccati_vertical_velocity(P, 1.0 / r_z, dpacked)
     out = np.zeros((6, 6))
     rk.unpack_covariance(dpacked, out)
-    assert np.abs(out).max() < 1e-9 * np.abs(P3).max()
+    return out
 
 
 def test_altitude_observer_R2_by_hand():
@@ -162,18 +170,7 @@ def test_riccati_R3b_steady_state_is_the_algebraic_solution():
     P3 = solve_continuous_are(A.T, C.T, Q, np.diag([r, r_z]))
     P1 = solve_continuous_are(A.T, C[:1].T, Q, np.array([[r]]))
     assert P3[1, 1] < 0.5 * P1[1, 1]
-    P = np.zeros((6, 6))
-    idx = [0, 1, 3]
-    for i, a in enumerate(idx):
-        for j, b in enumerate(idx):
-            P[a, b] = P3[i, j]
-    dpacked = np.zeros(21)
-    rk.riccati_derivative(P, G, 1.0, 0.0, np.array([0, 0, 0, 2.5e-11, 0, 0.0]), r,
-                          np.zeros((6, 6)), dpacked)
-    rk.riccati_vertical_velocity(P, 1.0 / r_z, dpacked)
-    out = np.zeros((6, 6))
-    rk.unpack_covariance(dpacked, out)
-    assert np.abs(out).max() < 1e-9 * np.abs(P3).max()
+    assert np.abs(_reduced_riccati_derivative(P3, G, r, r_z)).max() < 1e-9 * np.abs(P3).max()
 
 
 def test_vertical_velocity_injection_R2b_by_hand():

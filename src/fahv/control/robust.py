@@ -45,7 +45,8 @@ from fahv.control.robust_kernels import (
     notch_output, packed_index, pitch_rate_predictor, predictor_gains, projected_law,
     riccati_derivative, riccati_vertical_velocity, thrust_lift, trim_alpha_bounds,
     unpack_covariance, velocity_observer, vertical_velocity_injection)
-from fahv.control.robust_settings import RobustSettings, load_robust
+from fahv.control.robust_settings import (VERTICAL_VELOCITY_CHECK_SPEED, RobustSettings,
+                                         load_robust)
 from fahv.fuzzy.kernels import it2_output, it2_work_size
 from fahv.fuzzy.system import method_code
 from fahv.vehicle.actuators import clip
@@ -766,7 +767,7 @@ class RobustController(ControllerBlock):
         # the observer's fastest pole at engagement: the innovation of h_hat (and of hdot, R2b)
         out.append(complex(-(ob.initial_altitude / ob.altitude_noise) ** 2 / ob.sample_time))
         if ob.vertical_velocity:
-            out.append(complex(-ob.vertical_velocity_rate(s.gains.V_bar)))
+            out.append(complex(-ob.vertical_velocity_rate(VERTICAL_VELOCITY_CHECK_SPEED)))
         return out
 
     def describe(self) -> dict:

@@ -19,8 +19,11 @@ from fahv.config import ConfigError, TomlConfig, check_choice, check_int, check_
 
 __all__ = ["RobustGains", "RobustObserver", "RobustAdaptation", "RobustFuzzy", "CommandFilters",
            "Protection", "PitchNotch", "Governor", "RobustSettings", "load_robust",
-           "ROBUST_PRESETS"]
+           "ROBUST_PRESETS", "VERTICAL_VELOCITY_CHECK_SPEED"]
 
+#: Speed (ft/s) at which the first vertical-velocity gain (R3b) is checked: above the fastest
+#: manoeuvre (library 7346-9346 ft/s), as the fuzzy premises' V range.
+VERTICAL_VELOCITY_CHECK_SPEED = 10000.0
 #: The shipped settings files of the robust controller (``data/presets/<name>.toml``).
 ROBUST_PRESETS = ("robust", "robust-ins")
 TYPE_REDUCTION_METHODS = ("exact", "km", "ekm", "eiasc", "nie-tan", "wu-mendel")
@@ -135,13 +138,15 @@ class RobustObserver:
                               "covariance at 50 Hz); allowed: (initial_altitude/altitude_noise)^2"
                               "/sample_time <= 70")
         if self.vertical_velocity:
-            rate = self.vertical_velocity_rate(10000.0)
+            rate = self.vertical_velocity_rate(VERTICAL_VELOCITY_CHECK_SPEED)
             if rate > 70.0:
                 raise ConfigError(
                     f"keys 'observer.initial_gamma_deg' = {self.initial_gamma_deg} and "
                     f"'observer.vertical_velocity_noise' = {self.vertical_velocity_noise}: the "
-                    f"first vertical-velocity gain {rate:.0f} 1/s at 10000 ft/s exceeds 70 1/s "
-                    "(RK4 of the covariance at 50 Hz); allowed: (10000 ft/s x initial_gamma "
+                    f"first vertical-velocity gain {rate:.0f} 1/s at "
+                    f"{VERTICAL_VELOCITY_CHECK_SPEED:.0f} ft/s exceeds 70 1/s (RK4 of the "
+                    f"covariance at 50 Hz); allowed: ({VERTICAL_VELOCITY_CHECK_SPEED:.0f} ft/s x "
+                    "initial_gamma "
                     "(rad)/vertical_velocity_noise)^2/sample_time <= 70")
 
 
