@@ -228,16 +228,16 @@ def test_realistic_noise_does_not_shake_the_pitch_loop(paper_runs):
 
 
 def test_short_monte_carlo_realistic():
-    """20 random30 draws, 40 s, realistic profile: at most one vehicle lost (draw 11, net direct
-    lift +0.43: the elevator pegs at 20 deg in the first second, docs/robust.md "Out of reach");
-    most meet every requirement except the oscillation measure (no settled final window in 40 s).
-    """
+    """20 random30 draws, 40 s, realistic profile: no vehicle lost (before the fuel protection
+    (R4c), draw 11, net direct lift +0.43, whose elevator pegs at 20 deg in the first second, was
+    lost); most meet every requirement except the oscillation measure (no settled final window in
+    40 s)."""
     from fahv.sim.montecarlo import run_monte_carlo
 
     res = run_monte_carlo(20, seed=1, controller="robust", scenario=paper_scenario(duration=40.0),
                           profile="realistic", progress=False)
     lost = [r["run"] for r in res.runs if r["status"] != "completed"]
-    assert len(lost) <= 1, lost
+    assert not lost, lost
     ok = [set(r["failed_requirements"]) <= {"no_sustained_oscillation"} for r in res.runs]
     assert np.mean(ok) >= 0.6
 
@@ -272,12 +272,15 @@ def test_library_no_vehicle_lost(name, case, prof, preset):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="targets of issue 13 not reached: docs/robust.md, 'Out of reach'",
-                   strict=False)
-@pytest.mark.parametrize("preset", ["robust", "robust-ins"])
+@pytest.mark.parametrize("preset", [
+    pytest.param("robust", marks=pytest.mark.xfail(
+        reason="V, h, q only: targets of issue 13 not reached (docs/robust.md, section 3: 1 and 2 "
+               "vehicles lost, 79.7 % realistic)", strict=True)),
+    "robust-ins"])
 @pytest.mark.parametrize("prof, target", [("ideal", 0.95), ("realistic", 0.90)])
 def test_monte_carlo_targets(prof, target, preset):
-    """random30, 1000 draws, seed 1: no vehicle lost and the issue's success rate."""
+    """random30, 1000 draws, seed 1: no vehicle lost and the issue's success rate (docs/robust.md,
+    sections 3 and 4: `robust-ins` 0 lost, 99.0 % and 96.6 %)."""
     from fahv.sim.montecarlo import run_monte_carlo
 
     res = run_monte_carlo(1000, seed=1, controller=preset, profile=prof, progress=False)
@@ -324,12 +327,14 @@ def _draw(seed: int, index: int, settings, duration: float, profile: str = "idea
 def test_elevator_effectiveness_keeps_a_weak_elevator(adapt):
     """(R12c) in the loop: random30 seed 2 draw 84 (ideal loop; CM_de -22 %, trim 17.1 deg of
     the 20) is lost at about 1.2 s when the moment residual alone must follow the weaker
-    elevator; with c_q the estimate is weaker than nominal and the run goes on."""
+    elevator; with c_q the estimate is weaker than nominal and the run goes on. Flown without
+    the fuel protection (R4c), which since keeps this draw by itself: the test isolates (R12c)."""
     import dataclasses
 
     s = load_robust("robust")
     s = dataclasses.replace(s, adaptation=dataclasses.replace(s.adaptation,
-                                                              elevator_effectiveness=adapt))
+                                                              elevator_effectiveness=adapt),
+                            protection=dataclasses.replace(s.protection, fuel_protection=False))
     r = _draw(2, 84, s, 12.0)
     if adapt:
         assert r.completed, r.message
@@ -447,15 +452,105 @@ def test_moment_feedforward_keeps_an_off_trim_start(prof, seed, index, feedforwa
     """(R12d) in the loop, ``robust-ins``: random30 draws whose truth pitches up at engagement
     (seed 2 draw 84, ideal loop; development seed 11 draw 96, realistic loop, reaction budget
     85 ms) are lost within 1.2 s when the elevator law waits for the moment residual to be
-    learnt; cancelling the predictor's injection at once keeps them."""
+    learnt; cancelling the predictor's injection at once keeps them. Flown without the fuel
+    protection (R4c), which since keeps both draws by itself: the test isolates (R12d)."""
     import dataclasses
 
     s = load_robust("robust-ins")
     s = dataclasses.replace(s, observer=dataclasses.replace(s.observer,
-                                                            moment_feedforward=feedforward))
+                                                            moment_feedforward=feedforward),
+                            protection=dataclasses.replace(s.protection, fuel_protection=False))
     r = _draw(seed, index, s, 12.0, prof)
     if feedforward:
         assert r.completed, r.message
         assert np.abs(r["moment_feedforward"][r["t"] < 0.5]).max() > 0.1   # rad/s^2 at the start
     else:
         assert not r.completed and r["t"][-1] < 1.2, r.message
+
+
+@pytest.mark.parametrize("protect", [True, False])
+def test_fuel_protection_keeps_a_start_pitched_up_by_the_thrust(protect):
+    """(R4c) in the loop, ``robust-ins``: random30 seed 2 draw 145, realistic loop (truth trim
+    15.9 deg of the 20). The elevator law asks for more than the nose-down limit within 0.1 s
+    while the velocity law raises phi from 0.24 towards 1 for the elevator's drag; the thrust
+    line's nose-up moment (about 3 deg of elevator per unit phi) then takes the authority the
+    recovery needs, and the vehicle is lost at 0.9 s. Cutting the thrust while the demand
+    exceeds the limit keeps it."""
+    import dataclasses
+
+    s = load_robust("robust-ins")
+    s = dataclasses.replace(s, protection=dataclasses.replace(s.protection,
+                                                              fuel_protection=protect))
+    r = _draw(2, 145, s, 12.0, "realistic")
+    if protect:
+        assert r.completed, r.message
+        early = r["t"] < 1.0
+        assert (r["fuel_limit"][early] < r["phi_0"][early]).any()     # the cut did bind
+    else:
+        assert not r.completed and r["t"][-1] < 1.5, r.message
+
+
+@pytest.mark.parametrize("bound", [0.35, 0.6])
+def test_elevator_effectiveness_bound_keeps_the_pitch_loop_gain(bound):
+    """(R12c) with the projection bound, ``robust-ins``: random30 seed 1 draw 205, realistic loop
+    (elevator 24 % weaker, trim near the limit for the whole climb). While the elevator holds
+    near a constant deflection c_q and the moment residual explain the same moment, and c_q
+    drifts; at the 0.6 bound the elevator law's gain is 2.5 x and the pitch loop chatters
+    until the vehicle departs (at about 41 s). At 0.35 (the uncertainty plus a margin) it is
+    kept."""
+    import dataclasses
+
+    s = load_robust("robust-ins")
+    s = dataclasses.replace(s, adaptation=dataclasses.replace(s.adaptation,
+                                                              bound_elevator=bound))
+    r = _draw(1, 205, s, 60.0, "realistic")
+    if bound < 0.5:
+        assert r.completed, r.message
+        assert np.abs(r["c_q_hat"]).max() <= 1.01 * bound    # projection on the derivative
+    else:
+        assert not r.completed and r["t"][-1] > 20.0, r.message
+        assert r["c_q_hat"].min() < -0.5
+
+
+def test_thrust_moment_is_what_loses_the_unprotected_start():
+    """The mechanism (R4c) removes, checked on the truth's equations of motion alone (scipy, no
+    controller): the surface deflection ``robust-ins`` without (R4c) flew in seed 2 draw 145
+    (realistic loop), replayed with the fuel ratio held at the engagement trim, turns alpha
+    back; replayed with the fuel ratio it commanded, alpha runs away as in the run."""
+    import dataclasses
+
+    from scipy.integrate import solve_ivp
+
+    from fahv.sim.montecarlo import MonteCarloStudy, draw_run
+    from fahv.sim.run import run_prepared
+    from fahv.vehicle.eom import plant_rhs
+
+    s = load_robust("robust-ins")
+    s = dataclasses.replace(s, protection=dataclasses.replace(s.protection,
+                                                              fuel_protection=False))
+    sc = paper_scenario(duration=1.0, output_dt=0.005, settle_time=0.5)
+    truth, _, _ = draw_run(MonteCarloStudy(n_runs=146, seed=2), 145, default_parameters(), s,
+                           sc, None)
+    r = run_prepared(prepare(None, RobustController(s), sc, truth=truth, profile="realistic",
+                             noise_key=(2, 145)))
+    t, de, phi = r["t"], r["delta_e"], r["phi"]
+    names = ("V", "h", "gamma", "alpha", "q", "eta1", "eta1dot", "eta2", "eta2dot", "eta3",
+             "eta3dot")
+    x0 = np.array([r[n][0] for n in names])
+    p = truth.to_array()
+
+    def alpha_at(hold_phi: bool, t_eval):
+        def f(tt, x):
+            dx = np.empty(11)
+            u_phi = phi[0] if hold_phi else np.interp(tt, t, phi)
+            plant_rhs(x, u_phi, np.interp(tt, t, de), p, dx)
+            return dx
+        sol = solve_ivp(f, (0.0, t_eval[-1]), x0, t_eval=t_eval, max_step=0.002, rtol=1e-8,
+                        atol=1e-10)
+        return np.degrees(sol.y[3])
+
+    t_eval = np.array([0.3, 0.5, 0.7, 0.85])
+    held, flown = alpha_at(True, t_eval), alpha_at(False, t_eval)
+    start = math.degrees(x0[3])
+    assert held.min() < start - 0.5, held          # turned back
+    assert flown[-1] > start + 4.0, flown          # ran away, as the run did

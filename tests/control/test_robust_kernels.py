@@ -360,3 +360,26 @@ def test_trim_alpha_bounds_R4b_by_hand():
     assert a_lo == a_hi == lo
     # a stable or neutral pitch (k_t below slope_min): the fixed limits only
     assert rk.trim_alpha_bounds(alpha, F, -1.0, g_q, de_lo, de_hi, m, lo, hi, 0.5) == (lo, hi)
+
+
+def test_fuel_bounds_R4c_by_hand():
+    d = math.radians
+    g_q = -14.0                                # rad/s^2 per rad of elevator
+    M_phi = 0.7                                # rad/s^2 per unit phi: k_p = 2.86 deg per unit phi
+    k_p = math.degrees(-M_phi / g_q)
+    phi_m, de_lo, de_hi, lo, hi = 0.8, d(-20.0), d(20.0), 0.05, 1.2
+    # a demand inside the limits: phi may rise until the demand reaches the limit
+    p_lo, p_hi = rk.fuel_bounds(phi_m, d(19.0), M_phi, g_q, de_lo, de_hi, 0.0, lo, hi, 1e-3)
+    assert p_hi == pytest.approx(phi_m + 1.0 / k_p, rel=1e-12) and p_lo == lo
+    # the law asks for 21 deg of nose-down elevator: the thrust is cut by 1 deg's worth
+    p_lo, p_hi = rk.fuel_bounds(phi_m, d(21.0), M_phi, g_q, de_lo, de_hi, 0.0, lo, hi, 1e-3)
+    assert p_hi == pytest.approx(phi_m - 1.0 / k_p, rel=1e-12) and p_lo == lo
+    # a margin moves the bound by margin / k_p
+    p_hi_m = rk.fuel_bounds(phi_m, d(21.0), M_phi, g_q, de_lo, de_hi, d(1.0), lo, hi, 1e-3)[1]
+    assert p_hi_m == pytest.approx(p_hi - 1.0 / k_p, rel=1e-12)
+    # far beyond the limit: the lower fuel limit; nose-up beyond the other limit: more thrust
+    assert rk.fuel_bounds(phi_m, d(40.0), M_phi, g_q, de_lo, de_hi, 0.0, lo, hi, 1e-3) == (lo, lo)
+    p_lo, p_hi = rk.fuel_bounds(phi_m, d(-20.5), M_phi, g_q, de_lo, de_hi, 0.0, lo, hi, 1e-3)
+    assert p_lo == pytest.approx(phi_m + 0.5 / k_p, rel=1e-12) and p_hi == hi
+    # thrust without pitching moment: the fuel limits only
+    assert rk.fuel_bounds(phi_m, d(25.0), 0.0, g_q, de_lo, de_hi, 0.0, lo, hi, 1e-3) == (lo, hi)

@@ -10,7 +10,8 @@ velocity law (42) (the same kernels as :mod:`fahv.control.backstepping`); IT2 fu
 - command-filtered backstepping with magnitude- and rate-limited filters (R4) and compensated
   tracking errors (R5) (Farrell-Polycarpou), which also carry the actuator limits;
 - angle-of-attack, pitch-rate and flight-path protection in the limited command filters, with
-  the alpha command kept inside the range the elevator can trim (R4b);
+  the alpha command kept inside the range the elevator can trim (R4b) and the thrust cut while
+  the elevator law asks for more than the surface has (R4c);
 - a reference governor (R6) that follows the reference within what the vehicle can do, the
   altitude's acceleration within what the trimmable alpha range allows (R6a);
 - an estimate of the elevator's effectiveness next to the moment residual (R12c);
@@ -41,9 +42,9 @@ from fahv.control.references import R_HD, R_HDDOT_D, R_HDOT_D, R_VD, R_VDDOT_D, 
 from fahv.control.robust_kernels import (
     KF_B, KF_D, KF_G, KF_GAMMA, KF_THETA, KF_Y, N_KF, N_KF_PACKED, alpha_filter_omega,
     altitude_gain_factor, altitude_observer, compensation_derivative, dead_zone, engagement_boost,
-    governor_axis, innovation_consistency, lift_slope, limited_command_filter, notch_derivatives,
-    notch_output, packed_index, pitch_rate_predictor, predictor_gains, projected_law,
-    riccati_derivative, riccati_vertical_velocity, thrust_lift, trim_alpha_bounds,
+    fuel_bounds, governor_axis, innovation_consistency, lift_slope, limited_command_filter,
+    notch_derivatives, notch_output, packed_index, pitch_rate_predictor, predictor_gains,
+    projected_law, riccati_derivative, riccati_vertical_velocity, thrust_lift, trim_alpha_bounds,
     unpack_covariance, velocity_observer, vertical_velocity_injection)
 from fahv.control.robust_settings import (VERTICAL_VELOCITY_CHECK_SPEED, RobustSettings,
                                          load_robust)
@@ -78,12 +79,12 @@ DIAG_NAMES = ("innovation_h", "q_f", "h_g_ref", "V_g_ref", "governor_h", "govern
               "gamma_d", "alpha_d", "q_d", "e_h_hat", "e_gamma", "e_alpha", "e_q", "e_V_hat",
               "delta_e_0", "phi_0", "lift_residual", "F_hat_V", "F_hat_gamma", "F_hat_q",
               "g_gamma", "g_q", "g_V", "theta_norm_V", "theta_norm_gamma", "theta_norm_q",
-              "moment_feedforward")
+              "moment_feedforward", "fuel_limit")
 (D_INNOVATION_H, D_Q_F, D_H_G, D_V_G, D_GOVERNOR_H, D_GOVERNOR_V,
  D_GAMMA_D, D_ALPHA_D, D_Q_D, D_E_H, D_E_GAMMA, D_E_ALPHA, D_E_Q, D_E_V,
  D_DELTA_E_0, D_PHI_0, D_LIFT_RESIDUAL, D_F_HAT_V, D_F_HAT_GAMMA, D_F_HAT_Q,
  D_G_GAMMA, D_G_Q, D_G_V, D_THETA_NORM_V, D_THETA_NORM_GAMMA, D_THETA_NORM_Q,
- D_MOMENT_FF) = range(27)
+ D_MOMENT_FF, D_FUEL_LIMIT) = range(28)
 
 PARAMETER_NAMES = (
     "quasi_static", "passes", "method",
@@ -104,7 +105,7 @@ PARAMETER_NAMES = (
     "alpha_omega_settled", "alpha_sd_ref", "q_engage", "V_engage",
     "consistency_time", "consistency_chi2", "kf_q_d_inflation", "inflation_max",
     "q_boost", "boost_time", "de_rate_max", "trim_on", "trim_margin", "gov_trim", "cq_max", "de_trim0", "de_scale",
-    "r_hdot_inv", "moment_ff",
+    "r_hdot_inv", "moment_ff", "fuel_trim_on", "fuel_trim_margin",
 )
 (P_QUASI_STATIC, P_PASSES, P_METHOD,
  P_K_H, P_K_GAMMA, P_K_ALPHA, P_K_Q, P_K_V, P_KAPPA, P_EB_V, P_EB_GAMMA, P_EB_ALPHA, P_EB_Q,
@@ -124,8 +125,8 @@ PARAMETER_NAMES = (
  P_ALPHA_OMEGA_SETTLED, P_ALPHA_SD_REF, P_Q_ENGAGE, P_V_ENGAGE,
  P_CONSISTENCY_TIME, P_CONSISTENCY_CHI2, P_KF_Q_D_INFLATION, P_INFLATION_MAX,
  P_Q_BOOST, P_BOOST_TIME, P_DE_RATE_MAX, P_TRIM_ON, P_TRIM_MARGIN, P_GOV_TRIM, P_CQ_MAX, P_DE_TRIM0,
- P_DE_SCALE, P_R_HDOT_INV, P_MOMENT_FF) = range(94)
-N_PARAMETERS = 94
+ P_DE_SCALE, P_R_HDOT_INV, P_MOMENT_FF, P_FUEL_TRIM_ON, P_FUEL_TRIM_MARGIN) = range(96)
+N_PARAMETERS = 96
 assert len(PARAMETER_NAMES) == N_PARAMETERS and len(STATE_NAMES) == C_THETA
 
 #: Scratch layout: the covariance and a product (6 x 6 each), premises x2 (2), x3 (3), the
@@ -258,6 +259,26 @@ def _trim_range(qS, V, xc, pc, p_nom, model, y_q, g_q):
             V * (gdot + G_e * (a_hi - alpha_hat)))
 
 
+@njit(cache=True, error_model="numpy")
+def _fuel_range(qS, V, xc, pc, p_nom, f_q, de_0, g_q):
+    """Fuel-ratio range that leaves the elevator its demand (R4c): (phi_lo, phi_hi).
+
+    The thrust line's moment moves the elevator the law (40) asks for, ``de_0`` at the servo
+    model's phi_m, with phi (the model is linear in phi); beyond the range the thrust's moment
+    takes elevator the pitch loop needs. ``f_q`` is the laws' first pass at phi_m."""
+    lo, hi = pc[P_PHI_MIN], pc[P_PHI_MAX]
+    if pc[P_FUEL_TRIM_ON] < 0.5:
+        return lo, hi
+    phi_m = xc[C_PHI_M]
+    _, _, f_q_p, _, _, _ = control_oriented_model_at(qS, V, xc[C_ALPHA_HAT], xc[C_GAMMA_HAT],
+                                                     phi_m + FUEL_DPHI, xc[C_DE_M],
+                                                     pc[P_QUASI_STATIC] > 0.5, p_nom)
+    return fuel_bounds(phi_m, de_0, (f_q_p - f_q) / FUEL_DPHI, g_q, pc[P_DE_MIN], pc[P_DE_MAX],
+                       pc[P_FUEL_TRIM_MARGIN], lo, hi, FUEL_SLOPE_MIN)
+
+
+FUEL_DPHI = 0.1         # difference of the moment model in phi (linear in phi: exact)
+FUEL_SLOPE_MIN = 1e-3   # rad of trim elevator per unit phi below which the thrust does not bind
 TRIM_DALPHA = 1e-3    # rad: one-sided difference of the moment model (quadratic in alpha)
 TRIM_SLOPE_MIN = 0.5  # elevator per alpha below which the pitch is not unstable enough to bound
 
@@ -419,10 +440,10 @@ def _command_filters(xc, pc, gamma_d, gamma_ref, alpha_d, q_d, alpha_lo, alpha_h
 
 
 @njit(cache=True, error_model="numpy")
-def _compensation(xc, pc, V, G, g_q, g_V, o, dxc):
-    """Compensating signals (R5) of the h, gamma, alpha, q and V steps."""
+def _compensation(xc, pc, V, G, g_q, g_V, o, phi_s, dxc):
+    """Compensating signals (R5) of the h, gamma, alpha, q and V steps; ``phi_s`` the fuel
+    command within its range."""
     de_s = clip(o[O_DE_0], pc[P_DE_MIN], pc[P_DE_MAX])
-    phi_s = clip(o[O_PHI_0], pc[P_PHI_MIN], pc[P_PHI_MAX])
     dxc[C_XI_H] = compensation_derivative(pc[P_K_H], xc[C_XI_H], V, xc[C_GAMMA_C],
                                           o[O_GAMMA_D] - o[O_GAMMA_REF], xc[C_XI_GAMMA])
     dxc[C_XI_GAMMA] = compensation_derivative(pc[P_K_GAMMA], xc[C_XI_GAMMA], G, xc[C_ALPHA_C],
@@ -509,8 +530,8 @@ def robust_step(t, xc, y, r, pc, data, work, u, dxc, diag):
 
     Notch (R1), observer (R2)-(R3b), governor (R6), the laws (35)-(42) at the governed references
     (with the moment feedforward (R12d) if on), limited command filters (R4), compensating
-    signals (R5), adaptive laws (R7)-(R8). The
-    commands are returned as computed (the actuators apply their limits); the compensating
+    signals (R5), adaptive laws (R7)-(R8). The elevator command is returned as computed and the
+    fuel command within the range (R4c) if on (the actuators apply their limits); the compensating
     signals account for the limits.
     """
     p_nom = data[0]
@@ -543,15 +564,16 @@ def robust_step(t, xc, y, r, pc, data, work, u, dxc, diag):
     o = work[work.shape[0] - N_OUT:]
     _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, w_q, g_V, G, g_q,
           sig, G_lift, model, o)
+    phi_lo, phi_hi = _fuel_range(qS, V, xc, pc, p_nom, model[3], o[O_DE_0], g_q)        # (R4c)
     _, _, act_V = _velocity_governor(xc, r, pc, o[O_F_HAT_V], g_V * (1.0 + xc[C_C_HAT]), dxc)
-    u[0] = o[O_PHI_0]
+    phi_s = clip(o[O_PHI_0], phi_lo, phi_hi)
+    u[0] = phi_s if pc[P_FUEL_TRIM_ON] > 0.5 else o[O_PHI_0]
     u[1] = o[O_DE_0]
     G = o[O_G_E]
     lift_drive = _observer(xc, y, V, q_f, o[O_F_HAT_GAMMA], G, o[O_SIGMA], pc, work, dxc)
     _command_filters(xc, pc, o[O_GAMMA_D], o[O_GAMMA_REF], o[O_ALPHA_D], o[O_Q_D], alpha_lo,
                      alpha_hi, dxc)
-    _compensation(xc, pc, V, G, g_q, g_V, o, dxc)
-    phi_s = clip(o[O_PHI_0], pc[P_PHI_MIN], pc[P_PHI_MAX])
+    _compensation(xc, pc, V, G, g_q, g_V, o, phi_s, dxc)
     l_V, beta_V = predictor_gains(xc[I_P_DD], pc[P_ALPHA_SD_REF], pc[P_L_V], pc[P_BETA_V],
                                   pc[P_V_ENGAGE])                                        # (R12a)
     dxc[C_V_HAT], dxc[C_PHI_M] = velocity_observer(
@@ -565,6 +587,7 @@ def robust_step(t, xc, y, r, pc, data, work, u, dxc, diag):
         _write_diag(diag, xc, y[S_H] - xc[C_H_HAT], q_f, h_g, act_h, act_V, o, d_hat, G, g_q, g_V,
                     M2, M3)
         diag[D_MOMENT_FF] = w_q
+        diag[D_FUEL_LIMIT] = phi_hi
 
 
 @njit(cache=True, error_model="numpy")
@@ -675,6 +698,8 @@ class RobustController(ControllerBlock):
             "r_hdot_inv": (1.0 / (ob.vertical_velocity_noise ** 2 * ob.sample_time)
                            if ob.vertical_velocity else 0.0),
             "moment_ff": float(ob.moment_feedforward),
+            "fuel_trim_on": float(pr.fuel_protection),
+            "fuel_trim_margin": rad(pr.fuel_margin_deg),
         }
         assert set(values) == set(PARAMETER_NAMES)
         return np.array([values[n] for n in PARAMETER_NAMES], dtype=float)

@@ -369,6 +369,23 @@ def trim_alpha_bounds(alpha_hat, F_hat_q, M_alpha, g_q, de_min, de_max, margin, 
 
 
 @njit(cache=True, error_model="numpy")
+def fuel_bounds(phi_m, de_0, M_phi, g_q, de_min, de_max, margin, lo, hi, slope_min):
+    """Fuel-ratio range that leaves the elevator its demand, equation (R4c).
+
+    The thrust line's moment M_phi (phi - phi_m) moves the elevator the law (40) asks for,
+    ``de_0`` at the servo model's fuel ratio phi_m, at k_p = -M_phi/g_q (about 3 deg of elevator
+    per unit phi, nose-up thrust). phi is kept where that demand stays ``margin`` inside the
+    elevator's limits: [phi_m + (de_min + margin - de_0)/k_p, phi_m + (de_max - margin -
+    de_0)/k_p] within the fuel limits [lo, hi] (the range of :func:`trim_alpha_bounds` with phi
+    for alpha and the demand for the trim). When the law asks for more nose-down elevator than
+    the surface has, the thrust that pitches the vehicle up is cut. Where k_p < ``slope_min``
+    the thrust does not pitch the vehicle and [lo, hi] is returned.
+    """
+    return trim_alpha_bounds(phi_m, -g_q * de_0, M_phi, g_q, de_min, de_max, margin, lo, hi,
+                             slope_min)
+
+
+@njit(cache=True, error_model="numpy")
 def velocity_observer(V_m, V_hat, phi_m, F_hat_V, g_V, phi_cmd, l_V, tau_phi):
     """Velocity predictor, equation (R13).
 

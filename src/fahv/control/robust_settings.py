@@ -174,7 +174,7 @@ class RobustAdaptation:
     thrust_effectiveness: bool = True   # also adapt c_hat in g_V (1 + c_hat)
     bound_thrust: float = 0.6     # |c_hat|: twice the 30 % uncertainty of the thrust polynomial
     elevator_effectiveness: bool = True  # also adapt c_q in g_q (1 + c_q) (R12c)
-    bound_elevator: float = 0.6   # |c_q|: twice the 30 % uncertainty of CM_de
+    bound_elevator: float = 0.35  # |c_q|: the 30 % of CM_de + k_ec CM_dc and a margin
     elevator_scale_deg: float = 10.0  # deg; regressor (delta_e - delta_e_0)/scale of c_q
 
     def __post_init__(self) -> None:
@@ -250,10 +250,12 @@ class Protection:
     q_rate_max_deg: float = 20.0      # deg/s^2; |qdot_c|: elevator demands within 60 deg/s
     trim_protection: bool = True      # alpha_c within the range the elevator can trim (R4b)
     trim_margin_deg: float = 3.0      # deg of elevator kept from the limits for the pitch loop
+    fuel_protection: bool = True      # thrust cut when the law asks for more elevator (R4c)
+    fuel_margin_deg: float = 0.0      # deg of elevator kept from the limits by (R4c)
 
     def __post_init__(self) -> None:
         _check_fields("protection", self, free=("alpha_min_deg",),
-                      nonnegative=("trim_margin_deg",))
+                      nonnegative=("trim_margin_deg", "fuel_margin_deg"))
         if not self.alpha_min_deg < self.alpha_max_deg:
             raise ConfigError(f"key 'protection.alpha_min_deg' = {self.alpha_min_deg} must be "
                               f"below 'alpha_max_deg' = {self.alpha_max_deg}")
