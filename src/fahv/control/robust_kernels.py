@@ -22,7 +22,7 @@ __all__ = ["engagement_boost", "innovation_consistency", "notch_output", "notch_
            "altitude_observer", "limited_command_filter", "compensation_derivative",
            "governor_axis", "dead_zone", "projected_law", "altitude_gain_factor",
            "pitch_rate_predictor", "velocity_observer", "alpha_filter_omega", "predictor_gains",
-           "learning_fraction", "trim_alpha_bounds", "riccati_vertical_velocity",
+           "learning_fraction", "trim_alpha_bounds", "fuel_bounds", "riccati_vertical_velocity",
            "vertical_velocity_injection"]
 
 
