@@ -255,6 +255,30 @@ def test_fastest_prefilters_are_governed_not_lost(prof, preset):
     assert r["governor_h"][: int(5.0 / 0.05)].max() == 1.0   # the bound binds at the start
 
 
+@pytest.mark.parametrize("lift_walk", [1e-5, 5e-6])
+def test_ins_lift_walk_follows_the_governed_climb(lift_walk):
+    """``robust-ins``, paper-prefilters-0.1 minus30, realistic loop: while both governors bind
+    the flight condition changes fast and the lift error of the new condition goes into
+    alpha_hat unless the lift residual follows it. With the preset's lift walk (1e-5) the alpha
+    estimate meets its 0.25 deg requirement after 10 s (0.20 deg); with robust's 5e-6 it does
+    not (0.26 deg)."""
+    import dataclasses
+
+    s = load_robust("robust-ins")
+    assert s.observer.lift_walk == 1e-5
+    s = dataclasses.replace(s, observer=dataclasses.replace(s.observer, lift_walk=lift_walk))
+    sc = load_scenario("paper-prefilters-0.1").replace(uncertainty="minus30")
+    r = simulate(controller=RobustController(s), scenario=sc, profile="realistic")
+    assert r.completed, r.message
+    err = r.metrics["max_abs_alpha_error_settled_deg"]
+    failed = failed_names(check_requirements(r.metrics, "minus30"))
+    if lift_walk == 1e-5:
+        assert err < 0.22 and "angle_of_attack_estimate_perturbed" not in failed, err
+    else:
+        assert err > 0.25 and "angle_of_attack_estimate_perturbed" in failed, err
+    assert r.metrics["rms_q_hp_final_deg"] < 0.1
+
+
 LIBRARY = ["descent", "climb", "climb-decelerating", "descent-accelerating",
            "paper-prefilters-0.06", "paper-prefilters-0.1"]
 
@@ -280,7 +304,7 @@ def test_library_no_vehicle_lost(name, case, prof, preset):
 @pytest.mark.parametrize("prof, target", [("ideal", 0.95), ("realistic", 0.90)])
 def test_monte_carlo_targets(prof, target, preset):
     """random30, 1000 draws, seed 1: no vehicle lost and the issue's success rate (docs/robust.md,
-    sections 3 and 4: `robust-ins` 0 lost, 99.0 % and 96.6 %)."""
+    sections 3 and 4: `robust-ins` 0 lost, 99.0 % and 97.0 %)."""
     from fahv.sim.montecarlo import run_monte_carlo
 
     res = run_monte_carlo(1000, seed=1, controller=preset, profile=prof, progress=False)
@@ -391,9 +415,76 @@ def test_lost_draw_is_recoverable_by_its_physics():
         assert not feas.recovers(truth, x0, trim.phi, trim.delta_e, late, p), prof
 
 
-def test_ins_preset_differs_in_five_keys():
+def _altitude_oracle():
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "altitude_oracle.py"
+    spec = importlib.util.spec_from_file_location("altitude_oracle", path)
+    oracle = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = oracle          # its dataclass resolves its own module
+    spec.loader.exec_module(oracle)
+    return oracle
+
+
+def test_altitude_oracle_integrates_the_truth():
+    """The oracle of examples/altitude_oracle.py integrates the truth's equations with the
+    realistic servo (rate limit, delay) and fuel lag as scipy does: its elevator commands,
+    replayed by solve_ivp on plant_rhs with the profile's actuators, give the same flight over
+    0.6 s (paper-prefilters-0.06 minus30, starting from robust-ins's own run)."""
+    from scipy.integrate import solve_ivp
+
+    from fahv.vehicle.eom import plant_rhs
+
+    oracle = _altitude_oracle()
+    problem, run = oracle.build_problem("paper-prefilters-0.06", "minus30", "realistic", 0.6)
+    u = oracle.first_guess(problem, run, 10.0, 1.0)
+    X = problem.trajectory(u, 10.0, 1.0)
+    t, cmd = problem.t, X[:, oracle.X_CMD]
+    phi = np.interp(t, problem.phi_knots, u[len(problem.alpha_knots):])
+    w, z, rate = problem.servo_omega, problem.servo_zeta, problem.rate_limit
+
+    def f(tt, s):
+        i = min(int(tt / oracle.DT), len(t) - 2)
+        c = cmd[i + 1]                  # the command held over the step that ends at t[i + 1]
+        acc = w * w * (c - s[11]) - 2.0 * z * w * s[12]
+        if (s[12] >= rate and acc > 0.0) or (s[12] <= -rate and acc < 0.0):
+            acc = 0.0
+        dx = np.empty(11)
+        plant_rhs(s[:11], s[13], s[11], problem.truth, dx)
+        return np.r_[dx, s[12], acc, (phi[i] - s[13]) / problem.tau_phi]
+
+    s0 = np.r_[problem.x0, problem.de_0, 0.0, phi[0]]
+    sol = solve_ivp(f, (0.0, t[-1]), s0, t_eval=t[::100], max_step=oracle.DT / 4, rtol=1e-9,
+                    atol=1e-11)
+    assert sol.success
+    assert np.abs(np.degrees(sol.y[3] - X[::100, 3])).max() < 0.01     # alpha, deg
+    assert np.abs(sol.y[1] - X[::100, 1]).max() < 0.01                 # h, ft
+    assert np.abs(np.degrees(sol.y[11] - X[::100, oracle.X_DE])).max() < 0.01  # servo, deg
+    assert np.degrees(np.abs(X[:, oracle.X_DE_RATE])).max() <= 60.0 + 1e-9   # rate limit
+
+
+@pytest.mark.slow
+def test_altitude_oracle_meets_the_bound_in_the_ideal_loop():
+    """The 5 ft altitude transient of paper-prefilters-0.06 minus30 (docs/robust.md, "Out of
+    reach") is within the vehicle's reach in the ideal loop: an elevator and fuel history planned
+    with the truth model keeps |e_h| below 2 ft over the first 2.5 s, with the velocity error within
+    2 ft/s, where robust-ins has 8.6 ft."""
+    oracle = _altitude_oracle()
+    problem, run = oracle.build_problem("paper-prefilters-0.06", "minus30", "ideal", 2.5)
+    u = oracle.optimise(problem, oracle.first_guess(problem, run, 10.0, 1.0), 10.0, 1.0,
+                        rounds=1)
+    s = oracle.summary(problem, problem.trajectory(u, 10.0, 1.0))
+    own = np.abs(run["h"] - run["h_d"])[run["t"] <= 2.5].max()
+    assert own > 8.0
+    assert s["peak_e_h"] < 2.0 and s["peak_e_V"] < 2.0, s
+
+
+def test_ins_preset_differs_in_six_keys():
     """``robust-ins`` is ``robust`` with the inertial vertical velocity in its observer (R2b),
-    the moment feedforward (R12d) and the two outer-loop gains that measured gamma allows."""
+    the moment feedforward (R12d), a faster lift walk and the two outer-loop gains that measured
+    gamma allows."""
     import dataclasses
 
     base, ins = load_robust("robust"), load_robust("robust-ins")
@@ -403,7 +494,9 @@ def test_ins_preset_differs_in_five_keys():
     ob, g = base.observer, base.gains
     same_observer = dataclasses.replace(ins.observer, vertical_velocity=False,
                                         moment_feedforward=False,
-                                        initial_gamma_deg=ob.initial_gamma_deg)
+                                        initial_gamma_deg=ob.initial_gamma_deg,
+                                        lift_walk=ob.lift_walk)
+    assert ins.observer.lift_walk == 2.0 * ob.lift_walk
     assert same_observer == ob
     assert dataclasses.replace(ins.gains, k_gamma=g.k_gamma,
                                altitude_gain_max=g.altitude_gain_max) == g
@@ -496,19 +589,19 @@ def test_elevator_effectiveness_bound_keeps_the_pitch_loop_gain(bound):
     (elevator 24 % weaker, trim near the limit for the whole climb). While the elevator holds
     near a constant deflection c_q and the moment residual explain the same moment, and c_q
     drifts; at the 0.6 bound the elevator law's gain is 2.5 x and the pitch loop chatters
-    until the vehicle departs (at about 41 s). At 0.35 (the uncertainty plus a margin) it is
+    until the vehicle departs (at about 74 s). At 0.35 (the uncertainty plus a margin) it is
     kept."""
     import dataclasses
 
     s = load_robust("robust-ins")
     s = dataclasses.replace(s, adaptation=dataclasses.replace(s.adaptation,
                                                               bound_elevator=bound))
-    r = _draw(1, 205, s, 60.0, "realistic")
+    r = _draw(1, 205, s, 90.0, "realistic")
     if bound < 0.5:
         assert r.completed, r.message
         assert np.abs(r["c_q_hat"]).max() <= 1.01 * bound    # projection on the derivative
     else:
-        assert not r.completed and r["t"][-1] > 20.0, r.message
+        assert not r.completed and r["t"][-1] > 40.0, r.message
         assert r["c_q_hat"].min() < -0.5
 
 

@@ -383,3 +383,20 @@ def test_fuel_bounds_R4c_by_hand():
     assert p_lo == pytest.approx(phi_m + 0.5 / k_p, rel=1e-12) and p_hi == hi
     # thrust without pitching moment: the fuel limits only
     assert rk.fuel_bounds(phi_m, d(25.0), 0.0, g_q, de_lo, de_hi, 0.0, lo, hi, 1e-3) == (lo, hi)
+
+
+@pytest.mark.parametrize("alpha_deg, phi, de_deg", [(1.25, 0.2, 8.0), (3.0, 0.9, 15.0),
+                                                    (-0.5, 0.05, -5.0)])
+def test_fuel_moment_slope_is_the_thrust_line_of_the_velocity_gain(alpha_deg, phi, de_deg):
+    """(R4c) takes the moment's slope in phi as z_T m g_V/Iyy: f_q of (16), quasi-static bending
+    included, differenced in phi at two fuel ratios, gives the same slope."""
+    from fahv.control.model import control_gains_at, control_oriented_model_at
+    from fahv.vehicle.parameters import I_IYY, I_M, I_ZT
+
+    p = default_parameters().to_array()
+    V, h = 7846.4, 85000.0
+    qS = dynamic_pressure_area(V, h, p)
+    a, de = math.radians(alpha_deg), math.radians(de_deg)
+    f_q = [control_oriented_model_at(qS, V, a, 0.0, ph, de, True, p)[2] for ph in (phi, phi + 0.5)]
+    g_V = control_gains_at(qS, V, a, p)[0]
+    assert (f_q[1] - f_q[0]) / 0.5 == pytest.approx(p[I_ZT] * p[I_M] * g_V / p[I_IYY], rel=1e-9)

@@ -51,7 +51,7 @@ from fahv.control.robust_settings import (VERTICAL_VELOCITY_CHECK_SPEED, RobustS
 from fahv.fuzzy.kernels import it2_output, it2_work_size
 from fahv.fuzzy.system import method_code
 from fahv.vehicle.actuators import clip
-from fahv.vehicle.parameters import I_M
+from fahv.vehicle.parameters import I_IYY, I_M, I_ZT
 from fahv.vehicle.sensors import S_H, S_HDOT, S_Q, S_V
 
 __all__ = ["RobustController", "robust_step", "STATE_NAMES", "DIAG_NAMES", "PARAMETER_NAMES"]
@@ -260,24 +260,21 @@ def _trim_range(qS, V, xc, pc, p_nom, model, y_q, g_q):
 
 
 @njit(cache=True, error_model="numpy")
-def _fuel_range(qS, V, xc, pc, p_nom, f_q, de_0, g_q):
+def _fuel_range(xc, pc, p_nom, g_V, de_0, g_q):
     """Fuel-ratio range that leaves the elevator its demand (R4c): (phi_lo, phi_hi).
 
     The thrust line's moment moves the elevator the law (40) asks for, ``de_0`` at the servo
-    model's phi_m, with phi (the model is linear in phi); beyond the range the thrust's moment
-    takes elevator the pitch loop needs. ``f_q`` is the laws' first pass at phi_m."""
+    model's phi_m, with phi: f_q of (16) is linear in phi with the slope
+    M_phi = z_T qbar S CT_phi(alpha_hat)/Iyy = z_T m g_V/Iyy (``g_V`` of (42), nominal).
+    Beyond the range the thrust's moment takes elevator the pitch loop needs."""
     lo, hi = pc[P_PHI_MIN], pc[P_PHI_MAX]
     if pc[P_FUEL_TRIM_ON] < 0.5:
         return lo, hi
-    phi_m = xc[C_PHI_M]
-    _, _, f_q_p, _, _, _ = control_oriented_model_at(qS, V, xc[C_ALPHA_HAT], xc[C_GAMMA_HAT],
-                                                     phi_m + FUEL_DPHI, xc[C_DE_M],
-                                                     pc[P_QUASI_STATIC] > 0.5, p_nom)
-    return fuel_bounds(phi_m, de_0, (f_q_p - f_q) / FUEL_DPHI, g_q, pc[P_DE_MIN], pc[P_DE_MAX],
+    M_phi = p_nom[I_ZT] * p_nom[I_M] * g_V / p_nom[I_IYY]
+    return fuel_bounds(xc[C_PHI_M], de_0, M_phi, g_q, pc[P_DE_MIN], pc[P_DE_MAX],
                        pc[P_FUEL_TRIM_MARGIN], lo, hi, FUEL_SLOPE_MIN)
 
 
-FUEL_DPHI = 0.1         # difference of the moment model in phi (linear in phi: exact)
 FUEL_SLOPE_MIN = 1e-3   # rad of trim elevator per unit phi below which the thrust does not bind
 TRIM_DALPHA = 1e-3    # rad: one-sided difference of the moment model (quadratic in alpha)
 TRIM_SLOPE_MIN = 0.5  # elevator per alpha below which the pitch is not unstable enough to bound
@@ -564,7 +561,7 @@ def robust_step(t, xc, y, r, pc, data, work, u, dxc, diag):
     o = work[work.shape[0] - N_OUT:]
     _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, w_q, g_V, G, g_q,
           sig, G_lift, model, o)
-    phi_lo, phi_hi = _fuel_range(qS, V, xc, pc, p_nom, model[3], o[O_DE_0], g_q)        # (R4c)
+    phi_lo, phi_hi = _fuel_range(xc, pc, p_nom, g_V, o[O_DE_0], g_q)                    # (R4c)
     _, _, act_V = _velocity_governor(xc, r, pc, o[O_F_HAT_V], g_V * (1.0 + xc[C_C_HAT]), dxc)
     phi_s = clip(o[O_PHI_0], phi_lo, phi_hi)
     u[0] = phi_s if pc[P_FUEL_TRIM_ON] > 0.5 else o[O_PHI_0]
