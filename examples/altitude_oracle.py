@@ -34,12 +34,10 @@ from scipy.optimize import minimize
 
 from fahv.control.robust import RobustController
 from fahv.control.robust_settings import load_robust
-from fahv.sim.profiles import load_profile
-from fahv.sim.run import simulate
+from fahv.sim.loop import Z_ACT, Z_PLANT
+from fahv.sim.run import prepare, run_prepared
 from fahv.sim.scenario import load_scenario
-from fahv.vehicle.eom import STATE_NAMES, plant_rhs
-from fahv.vehicle.parameters import default_parameters
-from fahv.vehicle.uncertainty import apply_perturbation, uncertainty_case
+from fahv.vehicle.eom import plant_rhs
 
 DT = 0.001                  # s: RK4 step of the oracle's integration
 ALPHA_KNOT = 0.05           # s: spacing of the alpha_r knots
@@ -166,20 +164,20 @@ class OracleProblem:
 
 def build_problem(scenario: str, case: str, profile: str, horizon: float,
                   preset: str = "robust-ins") -> tuple[OracleProblem, object]:
-    """The oracle problem, and the preset's own run over the horizon (the first start)."""
+    """The oracle problem, and the preset's own run over the horizon (the first start); the
+    truth and the initial state are the prepared run's own."""
     sc = load_scenario(scenario).replace(uncertainty=case, duration=horizon + 1.0,
                                          output_dt=0.005, settle_time=1.0)
-    run = simulate(controller=RobustController(load_robust(preset)), scenario=sc,
-                   profile=profile)
-    prof = load_profile(profile)
+    prepared = prepare(None, RobustController(load_robust(preset)), sc, profile=profile)
+    run = run_prepared(prepared)
+    prof = prepared.profile
     el, fuel = prof.actuators.elevator, prof.actuators.fuel
     servo = el.model != "ideal"
     delay = 1.0 / prof.flight_computer.rate if prof.flight_computer.computation_delay else 0.0
     t = np.arange(int(round(horizon / DT)) + 1) * DT
     tr = run["t"]
     problem = OracleProblem(
-        truth=apply_perturbation(default_parameters(), uncertainty_case(case)).to_array(),
-        x0=np.array([run[name][0] for name in STATE_NAMES]), t=t,
+        truth=prepared.p_truth, x0=prepared.z0[Z_PLANT:Z_ACT].copy(), t=t,
         h_d=np.interp(t, tr, run["h_d"]), hdot_d=np.interp(t, tr, run["hdot_d"]),
         V_d=np.interp(t, tr, run["V_d"]), servo=servo, de_0=float(run["delta_e"][0]),
         servo_omega=el.bandwidth if servo else 0.0, servo_zeta=el.damping if servo else 0.0,

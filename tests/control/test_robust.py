@@ -385,23 +385,32 @@ def test_trim_bounded_reference_keeps_a_vehicle_that_cannot_climb(bound):
         assert not r.completed and r["t"][-1] > 20.0, r.message
 
 
+def _example(name: str):
+    """The script ``examples/<name>.py`` as a module (registered, so its dataclasses and numba
+    cache resolve it)."""
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "examples" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
 def test_lost_draw_is_recoverable_by_its_physics():
     """The reaction budget of examples/robust_feasibility.py, on the truth's equations of motion
     alone (scipy, no controller): random30 seed 1 draw 47 (truth trim 17.2 deg), lost by
     `robust`, turns back if the nose-down elevator limit is commanded by 0.15 s (ideal elevator)
     or 0.08 s (realistic servo, rate limit and delay), and not if by 0.25 s or 0.11 s
     (docs/robust.md, "Out of reach": budgets 193 and 91 ms)."""
-    import importlib.util
-    from pathlib import Path
-
     from fahv.sim.montecarlo import MonteCarloStudy, draw_run
     from fahv.sim.profiles import load_profile
     from fahv.vehicle.trim import trim_level
 
-    path = Path(__file__).resolve().parents[2] / "examples" / "robust_feasibility.py"
-    spec = importlib.util.spec_from_file_location("robust_feasibility", path)
-    feas = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(feas)
+    feas = _example("robust_feasibility")
     vehicle = default_parameters()
     sc = paper_scenario()
     truth, _, _ = draw_run(MonteCarloStudy(n_runs=48, seed=1), 47, vehicle, RobustController(),
@@ -415,17 +424,6 @@ def test_lost_draw_is_recoverable_by_its_physics():
         assert not feas.recovers(truth, x0, trim.phi, trim.delta_e, late, p), prof
 
 
-def _altitude_oracle():
-    import importlib.util
-    import sys
-    from pathlib import Path
-
-    path = Path(__file__).resolve().parents[2] / "examples" / "altitude_oracle.py"
-    spec = importlib.util.spec_from_file_location("altitude_oracle", path)
-    oracle = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = oracle          # its dataclass resolves its own module
-    spec.loader.exec_module(oracle)
-    return oracle
 
 
 def test_altitude_oracle_integrates_the_truth():
@@ -437,7 +435,7 @@ def test_altitude_oracle_integrates_the_truth():
 
     from fahv.vehicle.eom import plant_rhs
 
-    oracle = _altitude_oracle()
+    oracle = _example("altitude_oracle")
     problem, run = oracle.build_problem("paper-prefilters-0.06", "minus30", "realistic", 0.6)
     u = oracle.first_guess(problem, run, 10.0, 1.0)
     X = problem.trajectory(u, 10.0, 1.0)
@@ -471,7 +469,7 @@ def test_altitude_oracle_meets_the_bound_in_the_ideal_loop():
     reach") is within the vehicle's reach in the ideal loop: an elevator and fuel history planned
     with the truth model keeps |e_h| below 2 ft over the first 2.5 s, with the velocity error within
     2 ft/s, where robust-ins has 8.6 ft."""
-    oracle = _altitude_oracle()
+    oracle = _example("altitude_oracle")
     problem, run = oracle.build_problem("paper-prefilters-0.06", "minus30", "ideal", 2.5)
     u = oracle.optimise(problem, oracle.first_guess(problem, run, 10.0, 1.0), 10.0, 1.0,
                         rounds=1)
@@ -616,6 +614,7 @@ def test_thrust_moment_is_what_loses_the_unprotected_start():
 
     from fahv.sim.montecarlo import MonteCarloStudy, draw_run
     from fahv.sim.run import run_prepared
+    from fahv.vehicle.eom import STATE_NAMES as PLANT_STATES
     from fahv.vehicle.eom import plant_rhs
 
     s = load_robust("robust-ins")
@@ -627,9 +626,7 @@ def test_thrust_moment_is_what_loses_the_unprotected_start():
     r = run_prepared(prepare(None, RobustController(s), sc, truth=truth, profile="realistic",
                              noise_key=(2, 145)))
     t, de, phi = r["t"], r["delta_e"], r["phi"]
-    names = ("V", "h", "gamma", "alpha", "q", "eta1", "eta1dot", "eta2", "eta2dot", "eta3",
-             "eta3dot")
-    x0 = np.array([r[n][0] for n in names])
+    x0 = np.array([r[n][0] for n in PLANT_STATES])
     p = truth.to_array()
 
     def alpha_at(hold_phi: bool, t_eval):

@@ -146,8 +146,7 @@ class RobustObserver:
                     f"first vertical-velocity gain {rate:.0f} 1/s at "
                     f"{VERTICAL_VELOCITY_CHECK_SPEED:.0f} ft/s exceeds 70 1/s (RK4 of the "
                     f"covariance at 50 Hz); allowed: ({VERTICAL_VELOCITY_CHECK_SPEED:.0f} ft/s x "
-                    "initial_gamma "
-                    "(rad)/vertical_velocity_noise)^2/sample_time <= 70")
+                    "initial_gamma (rad)/vertical_velocity_noise)^2/sample_time <= 70")
 
 
 @dataclass(frozen=True)
