@@ -2,11 +2,12 @@
 
 An open-loop *oracle*: it knows the truth model exactly and plans the whole elevator and fuel
 history of the first ``--horizon`` seconds ahead, on the truth's equations of motion (1)-(6) with
-the profile's actuators (the ``realistic`` elevator servo with its rate limit, the one-sample
-computation delay and the fuel lag; the ``ideal`` profile's instant actuators within their
-position limits). It minimises the peak altitude error against the prefiltered reference, with
-the velocity error kept within 1.9 ft/s and an end state that can go on tracking (climb-rate error
-within 1 ft/s, |q| within 0.5 deg/s, elevator at most 17 deg).
+the profile's actuators, through the loop's own actuator block (the ``realistic`` elevator servo
+with its rate limit and position stops, the one-sample computation delay and the fuel lag; the
+``ideal`` profile's instant actuators within their position limits). It minimises the peak
+altitude error against the prefiltered reference, with the velocity error kept within 1.9 ft/s
+and an end state that can go on tracking (climb-rate error within 1 ft/s, |q| within 0.5 deg/s,
+elevator at most 17 deg).
 
 No controller that has to learn the model, or measures through noise, can do better than what
 the oracle finds; the oracle itself is a local optimiser (L-BFGS-B from a few starts), so its
@@ -37,7 +38,10 @@ from fahv.control.robust_settings import load_robust
 from fahv.sim.loop import Z_ACT, Z_PLANT
 from fahv.sim.run import prepare, run_prepared
 from fahv.sim.scenario import load_scenario
-from fahv.vehicle.eom import plant_rhs
+from fahv.vehicle.actuators import (A_DE, A_DE_RATE, A_PHI, AP_DE_DYNAMIC, AP_DE_MAX, AP_DE_MIN,
+                                    N_ACTUATOR_STATES, actuator_derivatives, actuator_positions,
+                                    clip)
+from fahv.vehicle.eom import STATE_NAMES, plant_rhs
 
 DT = 0.001                  # s: RK4 step of the oracle's integration
 ALPHA_KNOT = 0.05           # s: spacing of the alpha_r knots
@@ -50,51 +54,48 @@ HDOT_END = 1.0              # ft/s
 Q_END_DEG = 0.5             # deg/s
 DE_END_DEG = 17.0           # deg: 3 deg of the 20 deg limit left for the pitch loop
 
-# columns of the trajectory array
-X_DE, X_DE_RATE, X_PHI, X_CMD = 11, 12, 13, 14
+# columns of the trajectory array: the plant, the actuator block's states, the elevator command
+N_PLANT = len(STATE_NAMES)
+X_DE, X_DE_RATE, X_PHI = N_PLANT + A_DE, N_PLANT + A_DE_RATE, N_PLANT + A_PHI
+X_CMD = N_PLANT + N_ACTUATOR_STATES
 
 
 @njit(cache=True)
-def _derivative(x, cmd, phi_cmd, p, servo, w, z, rate, tau_phi, dx, out):
-    de = x[X_DE] if servo else cmd
-    plant_rhs(x[:11], x[X_PHI] if servo else phi_cmd, de, p, dx)
-    out[:11] = dx
-    out[X_DE] = 0.0
-    out[X_DE_RATE] = 0.0
-    out[X_PHI] = 0.0
-    if servo:
-        acc = w * w * (cmd - x[X_DE]) - 2.0 * z * w * x[X_DE_RATE]
-        if (x[X_DE_RATE] >= rate and acc > 0.0) or (x[X_DE_RATE] <= -rate and acc < 0.0):
-            acc = 0.0
-        out[X_DE] = x[X_DE_RATE]
-        out[X_DE_RATE] = acc
-        out[X_PHI] = (phi_cmd - x[X_PHI]) / tau_phi
+def _derivative(x, cmd, phi_cmd, p, pa, dx, dxa, out):
+    """The truth's (1)-(6) driven through the loop's own actuator block."""
+    phi, de = actuator_positions(x[N_PLANT:], phi_cmd, cmd, pa)
+    plant_rhs(x[:N_PLANT], phi, de, p, dx)
+    actuator_derivatives(x[N_PLANT:], phi_cmd, cmd, pa, dxa)
+    out[:N_PLANT] = dx
+    out[N_PLANT:] = dxa
 
 
 @njit(cache=True)
-def oracle_trajectory(alpha_r, alphadot_r, phi_cmd, x0, p, dt, servo, de_0, w, z, rate, tau_phi,
-                      delay_steps, k_a, k_q, de_lim):
+def oracle_trajectory(alpha_r, alphadot_r, phi_cmd, x0, p, pa, dt, de_0, delay_steps, k_a, k_q):
     """RK4 of the truth's equations (1)-(6) with the feedback-parametrised elevator command.
 
-    Returns an array (n + 1, 15): the 11 plant states, the servo's deflection and rate, the
-    lagged fuel ratio and the elevator command (rad). A state past 35 deg of alpha is frozen.
+    The actuators are the loop's block (:mod:`fahv.vehicle.actuators`) with the profile's
+    parameters ``pa``. Returns an array (n + 1, 15): the 11 plant states, the actuator states
+    (deflection, rate, fuel ratio) and the elevator command (rad). A state past 35 deg of alpha
+    is frozen.
     """
     n = len(alpha_r) - 1
     out = np.empty((n + 1, 15))
-    x = np.empty(14)
-    x[:11] = x0
+    x = np.empty(N_PLANT + N_ACTUATOR_STATES)
+    x[:N_PLANT] = x0
     x[X_DE] = de_0
     x[X_DE_RATE] = 0.0
     x[X_PHI] = phi_cmd[0]
     cmds = np.empty(n + 1)
-    dx = np.empty(11)
-    k = np.empty((4, 14))
-    xs = np.empty(14)
-    out[0, :14] = x
+    dx = np.empty(N_PLANT)
+    dxa = np.empty(N_ACTUATOR_STATES)
+    k = np.empty((4, len(x)))
+    xs = np.empty(len(x))
+    out[0, :X_CMD] = x
     out[0, X_CMD] = de_0
     for i in range(n):
         u = de_0 + k_a * (x[3] - alpha_r[i]) + k_q * (x[4] - alphadot_r[i])
-        cmds[i] = min(max(u, -de_lim), de_lim)
+        cmds[i] = clip(u, pa[AP_DE_MIN], pa[AP_DE_MAX])
         c = cmds[max(i - delay_steps, 0)]
         if abs(x[3]) < 0.6:
             for s in range(4):
@@ -104,11 +105,9 @@ def oracle_trajectory(alpha_r, alphadot_r, phi_cmd, x0, p, dt, servo, de_0, w, z
                     xs[:] = x + 0.5 * dt * k[s - 1]
                 else:
                     xs[:] = x + dt * k[2]
-                _derivative(xs, c, phi_cmd[i], p, servo, w, z, rate, tau_phi, dx, k[s])
+                _derivative(xs, c, phi_cmd[i], p, pa, dx, dxa, k[s])
             x = x + dt / 6.0 * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3])
-            if servo:
-                x[X_DE_RATE] = min(max(x[X_DE_RATE], -rate), rate)
-        out[i + 1, :14] = x
+        out[i + 1, :X_CMD] = x
         out[i + 1, X_CMD] = c
     return out
 
@@ -123,12 +122,9 @@ class OracleProblem:
     h_d: np.ndarray
     hdot_d: np.ndarray
     V_d: np.ndarray
-    servo: bool
+    actuators: np.ndarray
     de_0: float
-    servo_omega: float
-    servo_zeta: float
-    rate_limit: float
-    tau_phi: float
+    dt: float
     delay_steps: int
     alpha_knots: np.ndarray
     phi_knots: np.ndarray
@@ -138,10 +134,14 @@ class OracleProblem:
         na = len(self.alpha_knots)
         alpha_r = np.interp(self.t, self.alpha_knots, np.radians(u[:na]))
         phi = np.interp(self.t, self.phi_knots, u[na:])
-        return oracle_trajectory(alpha_r, np.gradient(alpha_r, DT), phi, self.x0, self.truth, DT,
-                                 self.servo, self.de_0, self.servo_omega, self.servo_zeta,
-                                 self.rate_limit, self.tau_phi, self.delay_steps, k_a, k_q,
-                                 math.radians(20.0))
+        return oracle_trajectory(alpha_r, np.gradient(alpha_r, self.dt), phi, self.x0,
+                                 self.truth, self.actuators, self.dt, self.de_0,
+                                 self.delay_steps, k_a, k_q)
+
+    @property
+    def servo(self) -> bool:
+        """Whether the elevator is the servo (otherwise the limited command acts at once)."""
+        return bool(self.actuators[AP_DE_DYNAMIC] > 0.5)
 
     def peak(self, X: np.ndarray) -> float:
         """Peak |h - h_d| (ft) over the horizon."""
@@ -163,27 +163,25 @@ class OracleProblem:
 
 
 def build_problem(scenario: str, case: str, profile: str, horizon: float,
-                  preset: str = "robust-ins") -> tuple[OracleProblem, object]:
+                  preset: str = "robust-ins", dt: float = DT) -> tuple[OracleProblem, object]:
     """The oracle problem, and the preset's own run over the horizon (the first start); the
-    truth and the initial state are the prepared run's own."""
+    truth, the initial state and the actuator block's parameters are the prepared run's own.
+    ``dt`` is the RK4 step (s; the computation delay must be a whole number of steps)."""
     sc = load_scenario(scenario).replace(uncertainty=case, duration=horizon + 1.0,
                                          output_dt=0.005, settle_time=1.0)
     prepared = prepare(None, RobustController(load_robust(preset)), sc, profile=profile)
     run = run_prepared(prepared)
     prof = prepared.profile
-    el, fuel = prof.actuators.elevator, prof.actuators.fuel
-    servo = el.model != "ideal"
     delay = 1.0 / prof.flight_computer.rate if prof.flight_computer.computation_delay else 0.0
-    t = np.arange(int(round(horizon / DT)) + 1) * DT
+    if abs(delay / dt - round(delay / dt)) > 1e-9:
+        raise ValueError(f"dt = {dt} s must divide the computation delay {delay} s")
+    t = np.arange(int(round(horizon / dt)) + 1) * dt
     tr = run["t"]
     problem = OracleProblem(
         truth=prepared.p_truth, x0=prepared.z0[Z_PLANT:Z_ACT].copy(), t=t,
         h_d=np.interp(t, tr, run["h_d"]), hdot_d=np.interp(t, tr, run["hdot_d"]),
-        V_d=np.interp(t, tr, run["V_d"]), servo=servo, de_0=float(run["delta_e"][0]),
-        servo_omega=el.bandwidth if servo else 0.0, servo_zeta=el.damping if servo else 0.0,
-        rate_limit=math.radians(el.rate_limit_deg) if servo else 0.0,
-        tau_phi=fuel.time_constant if fuel.model != "ideal" else 1.0,
-        delay_steps=int(round(delay / DT)),
+        V_d=np.interp(t, tr, run["V_d"]), actuators=prepared.blocks[1].copy(),
+        de_0=float(run["delta_e"][0]), dt=dt, delay_steps=int(round(delay / dt)),
         alpha_knots=np.arange(0.0, horizon + 1e-9, ALPHA_KNOT),
         phi_knots=np.arange(0.0, horizon + 1e-9, PHI_KNOT))
     return problem, run

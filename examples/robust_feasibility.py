@@ -29,8 +29,9 @@ from fahv.control.robust import RobustController
 from fahv.control.robust_settings import ROBUST_PRESETS, load_robust
 from fahv.sim.montecarlo import MonteCarloStudy, draw_run, run_seed
 from fahv.sim.profiles import load_profile
-from fahv.sim.run import prepare, run_prepared
+from fahv.sim.run import actuator_parameters, prepare, run_prepared
 from fahv.sim.scenario import paper_scenario
+from fahv.vehicle.actuators import AP_DE_MAX, actuator_derivatives, actuator_positions
 from fahv.vehicle.eom import plant_rhs
 from fahv.vehicle.parameters import default_parameters
 from fahv.vehicle.trim import trim_level
@@ -41,25 +42,22 @@ TURN_BACK_DEG = 0.5        # alpha back this far below its start: the divergence
 
 
 def recovers(truth, x0, phi0, de0, t_r: float, profile, T: float = 2.5) -> bool:
-    """Nominal trim elevator until t_r, then the nose-down limit: does alpha turn back?"""
+    """Nominal trim elevator until t_r, then the nose-down limit: does alpha turn back?
+
+    The actuators are the loop's own block (:mod:`fahv.vehicle.actuators`) with the profile's
+    parameters; the fuel ratio is held at ``phi0``."""
     p = truth.to_array()
-    el = profile.actuators.elevator
-    servo = el.model != "ideal"
-    w, z, rate = el.bandwidth, el.damping, math.radians(el.rate_limit_deg)
+    pa = actuator_parameters(profile, default_parameters())
     delay = 1.0 / profile.flight_computer.rate if profile.flight_computer.computation_delay else 0.0
-    target = math.radians(20.0)
+    target = pa[AP_DE_MAX]
+    dx, dxa = np.empty(11), np.empty(3)
 
     def f(t, s):
         cmd = target if t >= t_r + delay else de0
-        de, de_rate = (s[11], s[12]) if servo else (cmd, 0.0)
-        acc = 0.0
-        if servo:
-            acc = w * w * (cmd - de) - 2.0 * z * w * de_rate
-            if (de_rate >= rate and acc > 0.0) or (de_rate <= -rate and acc < 0.0):
-                acc = 0.0
-        dx = np.empty(11)
-        plant_rhs(s[:11], phi0, de, p, dx)
-        return np.r_[dx, de_rate, acc]
+        phi, de = actuator_positions(s[11:], phi0, cmd, pa)
+        plant_rhs(s[:11], phi, de, p, dx)
+        actuator_derivatives(s[11:], phi0, cmd, pa, dxa)
+        return np.r_[dx, dxa]
 
     def too_high(t, s):
         return math.degrees(s[3]) - ALPHA_MAX_DEG
@@ -69,8 +67,8 @@ def recovers(truth, x0, phi0, de0, t_r: float, profile, T: float = 2.5) -> bool:
         return math.degrees(s[3] - x0[3]) + TURN_BACK_DEG
     turned_back.terminal = True
     turned_back.direction = -1
-    sol = solve_ivp(f, (0.0, T), np.r_[x0, de0, 0.0], max_step=0.002, rtol=1e-8, atol=1e-10,
-                    events=[too_high, turned_back])
+    sol = solve_ivp(f, (0.0, T), np.r_[x0, de0, 0.0, phi0], max_step=0.002, rtol=1e-8,
+                    atol=1e-10, events=[too_high, turned_back])
     return sol.status == 1 and len(sol.t_events[1]) > 0
 
 

@@ -40,6 +40,8 @@ def test_every_value_of_the_preset_file_has_a_comment(preset):
     ({"observer__initial_altitude": 3.0}, "observer.initial_altitude"),
     ({"gains__k_q": -1.0}, "gains.k_q"),
     ({"gains__altitude_gain_max": 0.5}, "gains.altitude_gain_max"),
+    ({"gains__altitude_gain_large": 0.9}, "gains.altitude_gain_large"),
+    ({"gains__altitude_error_large": -1.0}, "gains.altitude_error_large"),
     ({"filters__alpha_omega_settled": 10.0}, "filters.alpha_omega_settled"),
     ({"observer__pitch_rate_engagement": 0.5}, "observer.pitch_rate_engagement"),
     ({"observer__velocity_engagement": 0.9}, "observer.velocity_engagement"),
@@ -298,7 +300,7 @@ def test_library_no_vehicle_lost(name, case, prof, preset):
 @pytest.mark.slow
 @pytest.mark.parametrize("preset", [
     pytest.param("robust", marks=pytest.mark.xfail(
-        reason="V, h, q only: targets of issue 13 not reached (docs/robust.md, section 3: 1 and 2 "
+        reason="V, h, q only: targets of issue 13 not reached (docs/robust.md, section 3: 1 and 1 "
                "vehicles lost, 79.7 % realistic)", strict=True)),
     "robust-ins"])
 @pytest.mark.parametrize("prof, target", [("ideal", 0.95), ("realistic", 0.90)])
@@ -347,6 +349,24 @@ def _draw(seed: int, index: int, settings, duration: float, profile: str = "idea
                                 profile=profile, noise_key=(seed, index)))
 
 
+@pytest.mark.parametrize("taper", [True, False])
+def test_large_error_taper_stops_the_relay_oscillation(taper):
+    """(R10) in the loop: random30 seed 2 draw 315, realistic, lost by `robust` at 262 s before
+    the large-error taper. Its start swings the altitude by 13 ft, the alpha command runs between
+    its limits, and with the stiff factor (3) at large errors the swing grows (over 100 ft by
+    30-60 s); with the correction held beyond 8 ft the loop settles (under 1 ft after 30 s)."""
+    import dataclasses
+
+    s = load_robust("robust")
+    if not taper:
+        s = dataclasses.replace(s, gains=dataclasses.replace(s.gains, altitude_error_large=0.0))
+    r = _draw(2, 315, s, 60.0, "realistic")
+    t = np.asarray(r["t"])
+    late = np.abs(np.asarray(r["h"]) - np.asarray(r["h_d"]))[t > 30.0].max()
+    assert r.completed
+    assert (late < 1.0) if taper else (late > 100.0), late
+
+
 @pytest.mark.parametrize("adapt", [True, False])
 def test_elevator_effectiveness_keeps_a_weak_elevator(adapt):
     """(R12c) in the loop: random30 seed 2 draw 84 (ideal loop; CM_de -22 %, trim 17.1 deg of
@@ -371,11 +391,15 @@ def test_elevator_effectiveness_keeps_a_weak_elevator(adapt):
 def test_trim_bounded_reference_keeps_a_vehicle_that_cannot_climb(bound):
     """(R6a) in the loop: seed 2 draw 84 cannot trim the climb's alpha within the elevator. With
     the trim bound the altitude reference waits (the governor binds, the vehicle is kept and
-    misses tracking); without it the compensated errors accumulate and it is lost at ~44 s."""
+    misses tracking); without it the compensated errors accumulate and it is lost at ~46 s.
+    Flown without the large-error taper of (R10) when the bound is off: the taper since keeps
+    this draw by itself (5100 ft behind at 60 s); the test isolates (R6a)."""
     import dataclasses
 
     s = load_robust("robust")
     s = dataclasses.replace(s, governor=dataclasses.replace(s.governor, trim_bound=bound))
+    if not bound:
+        s = dataclasses.replace(s, gains=dataclasses.replace(s.gains, altitude_error_large=0.0))
     r = _draw(2, 84, s, 60.0)
     if bound:
         assert r.completed, r.message
@@ -427,40 +451,48 @@ def test_lost_draw_is_recoverable_by_its_physics():
 
 
 def test_altitude_oracle_integrates_the_truth():
-    """The oracle of examples/altitude_oracle.py integrates the truth's equations with the
-    realistic servo (rate limit, delay) and fuel lag as scipy does: its elevator commands,
-    replayed by solve_ivp on plant_rhs with the profile's actuators, give the same flight over
-    0.6 s (paper-prefilters-0.06 minus30, starting from robust-ins's own run)."""
+    """The oracle of examples/altitude_oracle.py integrates the truth's equations through the
+    loop's actuator block (realistic servo, rate limit, delay, fuel lag) as scipy does: its
+    elevator commands, replayed by solve_ivp on the same right-hand side, give the same flight
+    over 0.6 s (paper-prefilters-0.06 minus30, from robust-ins's own run). The fixed RK4 step is
+    first order where the rate limit switches, so the agreement is checked as convergence: the
+    difference shrinks with the step and is below 0.01 deg / 0.01 ft at a quarter of the step."""
     from scipy.integrate import solve_ivp
 
-    from fahv.vehicle.eom import plant_rhs
+    from fahv.vehicle.actuators import AP_DE_RATE_MAX
 
     oracle = _example("altitude_oracle")
-    problem, run = oracle.build_problem("paper-prefilters-0.06", "minus30", "realistic", 0.6)
-    u = oracle.first_guess(problem, run, 10.0, 1.0)
-    X = problem.trajectory(u, 10.0, 1.0)
-    t, cmd = problem.t, X[:, oracle.X_CMD]
-    phi = np.interp(t, problem.phi_knots, u[len(problem.alpha_knots):])
-    w, z, rate = problem.servo_omega, problem.servo_zeta, problem.rate_limit
 
-    def f(tt, s):
-        i = min(int(tt / oracle.DT), len(t) - 2)
-        c = cmd[i + 1]                  # the command held over the step that ends at t[i + 1]
-        acc = w * w * (c - s[11]) - 2.0 * z * w * s[12]
-        if (s[12] >= rate and acc > 0.0) or (s[12] <= -rate and acc < 0.0):
-            acc = 0.0
-        dx = np.empty(11)
-        plant_rhs(s[:11], s[13], s[11], problem.truth, dx)
-        return np.r_[dx, s[12], acc, (phi[i] - s[13]) / problem.tau_phi]
+    def discrepancy(dt):
+        problem, run = oracle.build_problem("paper-prefilters-0.06", "minus30", "realistic", 0.6,
+                                            dt=dt)
+        u = oracle.first_guess(problem, run, 10.0, 1.0)
+        X = problem.trajectory(u, 10.0, 1.0)
+        t, cmd = problem.t, X[:, oracle.X_CMD]
+        phi = np.interp(t, problem.phi_knots, u[len(problem.alpha_knots):])
+        dx, dxa, out = np.empty(11), np.empty(3), np.empty(14)
 
-    s0 = np.r_[problem.x0, problem.de_0, 0.0, phi[0]]
-    sol = solve_ivp(f, (0.0, t[-1]), s0, t_eval=t[::100], max_step=oracle.DT / 4, rtol=1e-9,
-                    atol=1e-11)
-    assert sol.success
-    assert np.abs(np.degrees(sol.y[3] - X[::100, 3])).max() < 0.01     # alpha, deg
-    assert np.abs(sol.y[1] - X[::100, 1]).max() < 0.01                 # h, ft
-    assert np.abs(np.degrees(sol.y[11] - X[::100, oracle.X_DE])).max() < 0.01  # servo, deg
-    assert np.degrees(np.abs(X[:, oracle.X_DE_RATE])).max() <= 60.0 + 1e-9   # rate limit
+        def f(tt, s):
+            i = min(int(tt / dt), len(t) - 2)
+            # the command held over the step that ends at t[i + 1]
+            oracle._derivative(s, cmd[i + 1], phi[i], problem.truth, problem.actuators, dx, dxa,
+                               out)
+            return out.copy()
+
+        every = int(round(0.1 / dt))
+        sol = solve_ivp(f, (0.0, t[-1]), X[0, :oracle.X_CMD], t_eval=t[::every], max_step=dt / 4,
+                        rtol=1e-9, atol=1e-11)
+        assert sol.success
+        rate_max = problem.actuators[AP_DE_RATE_MAX]
+        assert (np.abs(X[:, oracle.X_DE_RATE]) >= rate_max).mean() > 0.3   # rides the rate limit
+        assert np.abs(np.diff(X[:, oracle.X_DE])).max() <= rate_max * dt * (1 + 1e-9)  # surface
+        return (np.abs(np.degrees(sol.y[3] - X[::every, 3])).max(),               # alpha, deg
+                np.abs(sol.y[1] - X[::every, 1]).max(),                           # h, ft
+                np.abs(np.degrees(sol.y[11] - X[::every, oracle.X_DE])).max())    # servo, deg
+
+    coarse, fine = discrepancy(oracle.DT), discrepancy(oracle.DT / 4)
+    assert all(f < c / 2 for f, c in zip(fine, coarse)), (coarse, fine)
+    assert max(fine) < 0.01, fine
 
 
 @pytest.mark.slow

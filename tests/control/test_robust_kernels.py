@@ -254,9 +254,30 @@ def test_projected_law_R8():
 
 
 def test_altitude_gain_factor_R10():
-    assert rk.altitude_gain_factor(0.0, 3.0, 3.0) == 1.0
-    assert rk.altitude_gain_factor(3.0, 3.0, 3.0) == 2.0
-    assert rk.altitude_gain_factor(-30.0, 3.0, 3.0) == 3.0
+    f = rk.altitude_gain_factor
+    assert f(0.0, 3.0, 3.0, 0.0, 1.5) == 1.0
+    assert f(3.0, 3.0, 3.0, 0.0, 1.5) == 2.0
+    assert f(-30.0, 3.0, 3.0, 0.0, 1.5) == 3.0          # no large-error taper
+    # up to e_large unchanged, then the correction f e_h held at 3 x 8 ft, then the factor 1.5
+    assert f(4.0, 3.0, 3.0, 8.0, 1.5) == pytest.approx(1.0 + 16.0 / 9.0)
+    assert f(8.0, 3.0, 3.0, 8.0, 1.5) == 3.0
+    assert f(-12.0, 3.0, 3.0, 8.0, 1.5) * 12.0 == pytest.approx(24.0)
+    assert f(16.0, 3.0, 3.0, 8.0, 1.5) == pytest.approx(1.5)
+    assert f(-300.0, 3.0, 3.0, 8.0, 1.5) == 1.5
+
+
+def test_altitude_gain_taper_is_continuous_and_never_stiffer():
+    """The large-error taper of (R10): the correction f(e) e is continuous in e, the factor never
+    above the untapered one, and with a maximum at most the large-error factor (robust-ins) the
+    factor is the untapered one exactly."""
+    e = np.linspace(-60.0, 60.0, 24001)
+    plain = np.array([rk.altitude_gain_factor(x, 3.0, 3.0, 0.0, 1.5) for x in e])
+    taper = np.array([rk.altitude_gain_factor(x, 3.0, 3.0, 8.0, 1.5) for x in e])
+    assert np.all(taper <= plain)
+    # continuous: no step larger than the steepest slope of (1 + e^2/9) e below 3, 1 + 18/3 = 7
+    assert np.abs(np.diff(taper * e)).max() < 7.0 * (e[1] - e[0]) * 1.01
+    low = np.array([rk.altitude_gain_factor(x, 3.0, 1.5, 8.0, 1.5) for x in e])
+    assert np.array_equal(low, [rk.altitude_gain_factor(x, 3.0, 1.5, 0.0, 1.5) for x in e])
 
 
 def test_pitch_rate_predictor_R12():

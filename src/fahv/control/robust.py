@@ -105,7 +105,7 @@ PARAMETER_NAMES = (
     "alpha_omega_settled", "alpha_sd_ref", "q_engage", "V_engage",
     "consistency_time", "consistency_chi2", "kf_q_d_inflation", "inflation_max",
     "q_boost", "boost_time", "de_rate_max", "trim_on", "trim_margin", "gov_trim", "cq_max", "de_trim0", "de_scale",
-    "r_hdot_inv", "moment_ff", "fuel_trim_on", "fuel_trim_margin",
+    "r_hdot_inv", "moment_ff", "fuel_trim_on", "fuel_trim_margin", "e_h_large", "k_h_large",
 )
 (P_QUASI_STATIC, P_PASSES, P_METHOD,
  P_K_H, P_K_GAMMA, P_K_ALPHA, P_K_Q, P_K_V, P_KAPPA, P_EB_V, P_EB_GAMMA, P_EB_ALPHA, P_EB_Q,
@@ -125,8 +125,9 @@ PARAMETER_NAMES = (
  P_ALPHA_OMEGA_SETTLED, P_ALPHA_SD_REF, P_Q_ENGAGE, P_V_ENGAGE,
  P_CONSISTENCY_TIME, P_CONSISTENCY_CHI2, P_KF_Q_D_INFLATION, P_INFLATION_MAX,
  P_Q_BOOST, P_BOOST_TIME, P_DE_RATE_MAX, P_TRIM_ON, P_TRIM_MARGIN, P_GOV_TRIM, P_CQ_MAX, P_DE_TRIM0,
- P_DE_SCALE, P_R_HDOT_INV, P_MOMENT_FF, P_FUEL_TRIM_ON, P_FUEL_TRIM_MARGIN) = range(96)
-N_PARAMETERS = 96
+ P_DE_SCALE, P_R_HDOT_INV, P_MOMENT_FF, P_FUEL_TRIM_ON, P_FUEL_TRIM_MARGIN,
+ P_E_H_LARGE, P_K_H_LARGE) = range(98)
+N_PARAMETERS = 98
 assert len(PARAMETER_NAMES) == N_PARAMETERS and len(STATE_NAMES) == C_THETA
 
 #: Scratch layout: the covariance and a product (6 x 6 each), premises x2 (2), x3 (3), the
@@ -323,7 +324,8 @@ def _laws(qS, V, q_f, xc, pc, p_nom, h_g, hdot_g, hddot_g, y_V, d_hat, y_q, w_q,
     V_g = xc[C_VG]
     e_V = xc[C_V_HAT] - V_g                  # the velocity observer's estimate (R13), not raw V
     zb_V = e_V - xc[C_XI_V]
-    k_h = pc[P_K_H] * altitude_gain_factor(e_h, pc[P_E_H0], pc[P_K_H_MAX])                # (R10)
+    k_h = pc[P_K_H] * altitude_gain_factor(e_h, pc[P_E_H0], pc[P_K_H_MAX], pc[P_E_H_LARGE],
+                                           pc[P_K_H_LARGE])                              # (R10)
     gamma_d = gamma_virtual(V, e_h, hdot_g, k_h)                                          # (35)
     # thrust-dependent terms (moment, lift, drag is phi-free) at the fuel flow the servo has now
     # (the predictor's lagged phi_m), the elevator's drag at the new command (R13)
@@ -653,6 +655,7 @@ class RobustController(ControllerBlock):
             "eb_q": g.eb_q, "V_bar": g.V_bar, "n_sigma": g.n_sigma,
             "kappa_gamma": g.kappa_gamma, "kappa_alpha": g.kappa_alpha,
             "e_h0": g.altitude_error_scale, "k_h_max": g.altitude_gain_max,
+            "e_h_large": g.altitude_error_large, "k_h_large": g.altitude_gain_large,
             "l_q": ob.pitch_rate_gain, "w_de": ob.elevator_bandwidth,
             "l_V": ob.velocity_gain, "tau_phi": ob.fuel_time_constant,
             "r_h": ob.altitude_noise ** 2 * ob.sample_time,

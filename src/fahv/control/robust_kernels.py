@@ -402,14 +402,24 @@ def velocity_observer(V_m, V_hat, phi_m, F_hat_V, g_V, phi_cmd, l_V, tau_phi):
 
 
 @njit(cache=True, error_model="numpy")
-def altitude_gain_factor(e_h, e_0, factor_max):
+def altitude_gain_factor(e_h, e_0, factor_max, e_large, factor_large):
     """Error-dependent factor of the altitude gain, equation (R10).
 
-    1 + (e_h/e_0)^2, at most ``factor_max``: altitude errors of the size of the measurement noise
-    see the base gain k_h, large transients a stiffer correction.
+    f = 1 + (e_h/e_0)^2, at most ``factor_max``: altitude errors of the size of the measurement
+    noise see the base gain k_h, a start's transient of a few feet a stiffer correction. Beyond
+    ``e_large`` (> 0; 0 turns it off) the correction f e_h stops growing until the factor has
+    fallen to ``factor_large``: f = min(f, max(f(e_large) e_large/|e_h|, factor_large)). A large
+    error is one the rate-limited alpha command cannot follow at once, and a stiff outer loop
+    there sustains a growing relay oscillation; the factor never exceeds the first form's.
     """
     r = e_h / e_0
-    return min(1.0 + r * r, factor_max)
+    f = min(1.0 + r * r, factor_max)
+    a = abs(e_h)
+    if e_large > 0.0 and a > e_large:
+        r_l = e_large / e_0
+        f_l = min(1.0 + r_l * r_l, factor_max)
+        f = min(f, max(f_l * e_large / a, factor_large))
+    return f
 
 
 @njit(cache=True, error_model="numpy")

@@ -67,10 +67,14 @@ class RobustGains:
     V_bar: float = 10000.0  # ft/s; upper bound of V, scales the e_h cross term of (36) (paper)
     altitude_error_scale: float = 3.0   # ft; k_h x (1 + (e_h/scale)^2) above the noise (R10)
     altitude_gain_max: float = 3.0      # the most that factor reaches
+    altitude_error_large: float = 8.0   # ft; beyond it the correction k_h f e_h stops growing
+    altitude_gain_large: float = 1.5    # ... until the factor has fallen to this (R10)
 
     def __post_init__(self) -> None:
-        _check_fields("gains", self, nonnegative=("eb_V", "eb_gamma", "eb_alpha", "eb_q"))
+        _check_fields("gains", self, nonnegative=("eb_V", "eb_gamma", "eb_alpha", "eb_q",
+                                                  "altitude_error_large"))
         check_range("gains.altitude_gain_max", self.altitude_gain_max, 1.0)
+        check_range("gains.altitude_gain_large", self.altitude_gain_large, 1.0)
 
 
 @dataclass(frozen=True)

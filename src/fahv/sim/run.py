@@ -39,9 +39,9 @@ from fahv.vehicle.trim import TrimError, trim_level
 from fahv.vehicle.uncertainty import apply_perturbation, uncertainty_case
 
 __all__ = ["simulate", "prepare", "run_prepared", "PreparedRun", "truth_parameters",
-           "resolve_inputs", "as_controller_block", "closed_loop_state_names", "weight_names",
-           "WEIGHT_GROUPS", "load_run", "saved_run_from_record", "SavedRun", "RunRecordWarning",
-           "VERSION_KEYS"]
+           "resolve_inputs", "as_controller_block", "actuator_parameters",
+           "closed_loop_state_names", "weight_names", "WEIGHT_GROUPS", "load_run",
+           "saved_run_from_record", "SavedRun", "RunRecordWarning", "VERSION_KEYS"]
 
 #: Names of the groups of adaptive weights of the shipped controller blocks, in the order of
 #: their ``theta_sizes`` (a block of its own may declare ``weight_groups``).
@@ -325,6 +325,26 @@ def _trim(x0, vehicle, scenario):
             f"({vehicle.source}): {exc}") from None
 
 
+def actuator_parameters(profile: RealismProfile, vehicle: VehicleParameters,
+                        envelope: Envelope | None = None) -> np.ndarray:
+    """The actuator block's parameters of a run (in the order of
+    :data:`fahv.vehicle.actuators.ACTUATOR_PARAMETER_NAMES`).
+
+    Parameters
+    ----------
+    profile : RealismProfile
+        The profile whose elevator and fuel dynamics the block flies.
+    vehicle : VehicleParameters
+        The controller's model; its ``k_ec`` intersects the elevator limits with the canard's.
+    envelope : Envelope, optional
+        The position limits (default :class:`~fahv.vehicle.envelope.Envelope`).
+    """
+    from fahv.control.fuzzy_backstepping import controller_limits
+    envelope = envelope or Envelope()
+    return profile.actuators.parameter_array((envelope.phi_act_min, envelope.phi_act_max),
+                                             controller_limits(envelope, vehicle.k_ec))
+
+
 def prepare(vehicle: VehicleParameters | str | None = None,
             controller: ControllerBlock | ControllerSettings | str | None = None,
             scenario: Scenario | str | None = None, *, profile: RealismProfile | str | None = None,
@@ -373,9 +393,7 @@ def prepare(vehicle: VehicleParameters | str | None = None,
 
     ps = prof.sensors.parameter_array(dt)
     max_delay = prof.sensors.max_delay_steps(dt)
-    from fahv.control.fuzzy_backstepping import controller_limits
-    pa = prof.actuators.parameter_array((envelope.phi_act_min, envelope.phi_act_max),
-                                        controller_limits(envelope, vehicle.k_ec))
+    pa = actuator_parameters(prof, vehicle, envelope)
     pg = prof.gust.parameter_array()
     pr = _reference_parameters(scenario)
     key = np.array(noise_key if noise_key is not None else (scenario.seed, 0), dtype=np.int64)
