@@ -173,3 +173,29 @@ def test_realistic_runs_on_dask_workers_match_the_local_runs():
     for a, b in zip(local.runs, remote.runs):
         for k in ("max_abs_e_h", "max_abs_e_V", "simulated_time", "rms_q_hp_final_deg"):
             assert a[k] == b[k] or (np.isnan(a[k]) and np.isnan(b[k])), k
+
+
+@pytest.mark.parametrize("name", ["ideal", "realistic"])
+def test_actuator_parameters_are_the_runs_block(name):
+    """actuator_parameters (used by the examples that fly the actuator block outside the loop) is
+    the array prepare gives the loop: the profile's dynamics, the envelope's fuel limits and the
+    elevator limits within the canard's through k_ec."""
+    import math
+
+    from fahv.sim.run import actuator_parameters
+    from fahv.vehicle.actuators import ACTUATOR_PARAMETER_NAMES
+    from fahv.vehicle.envelope import Envelope
+    from fahv.vehicle.parameters import default_parameters
+
+    prof = profile_preset(name)
+    vehicle = default_parameters()
+    pa = actuator_parameters(prof, vehicle)
+    assert np.array_equal(pa, prepare(vehicle, "robust", paper_scenario(), profile=name).blocks[1])
+    p = dict(zip(ACTUATOR_PARAMETER_NAMES, pa))
+    env = Envelope()
+    assert p["de_dynamic"] == float(name == "realistic")
+    assert (p["phi_min"], p["phi_max"]) == (env.phi_act_min, env.phi_act_max)
+    canard = sorted((env.delta_c_min / vehicle.k_ec, env.delta_c_max / vehicle.k_ec))
+    assert p["de_min"] == max(env.delta_e_min, canard[0])
+    assert p["de_max"] == min(env.delta_e_max, canard[1])
+    assert math.isclose(p["de_rate_max"], math.radians(prof.actuators.elevator.rate_limit_deg))
