@@ -41,7 +41,7 @@ from fahv.sim.scenario import load_scenario
 from fahv.vehicle.actuators import (A_DE, A_DE_RATE, A_PHI, AP_DE_DYNAMIC, AP_DE_MAX, AP_DE_MIN,
                                     N_ACTUATOR_STATES, actuator_derivatives, actuator_positions,
                                     clip)
-from fahv.vehicle.eom import STATE_NAMES, plant_rhs
+from fahv.vehicle.eom import N_STATES, STATE_NAMES, plant_rhs
 
 DT = 0.001                  # s: RK4 step of the oracle's integration
 ALPHA_KNOT = 0.05           # s: spacing of the alpha_r knots
@@ -55,9 +55,11 @@ Q_END_DEG = 0.5             # deg/s
 DE_END_DEG = 17.0           # deg: 3 deg of the 20 deg limit left for the pitch loop
 
 # columns of the trajectory array: the plant, the actuator block's states, the elevator command
-N_PLANT = len(STATE_NAMES)
+N_PLANT = N_STATES
+X_V, X_H, X_GAMMA, X_ALPHA, X_Q = (STATE_NAMES.index(n) for n in ("V", "h", "gamma", "alpha", "q"))
 X_DE, X_DE_RATE, X_PHI = N_PLANT + A_DE, N_PLANT + A_DE_RATE, N_PLANT + A_PHI
 X_CMD = N_PLANT + N_ACTUATOR_STATES
+N_COLUMNS = X_CMD + 1
 
 
 @njit(cache=True)
@@ -80,7 +82,7 @@ def oracle_trajectory(alpha_r, alphadot_r, phi_cmd, x0, p, pa, dt, de_0, delay_s
     is frozen.
     """
     n = len(alpha_r) - 1
-    out = np.empty((n + 1, 15))
+    out = np.empty((n + 1, N_COLUMNS))
     x = np.empty(N_PLANT + N_ACTUATOR_STATES)
     x[:N_PLANT] = x0
     x[X_DE] = de_0
@@ -94,10 +96,10 @@ def oracle_trajectory(alpha_r, alphadot_r, phi_cmd, x0, p, pa, dt, de_0, delay_s
     out[0, :X_CMD] = x
     out[0, X_CMD] = de_0
     for i in range(n):
-        u = de_0 + k_a * (x[3] - alpha_r[i]) + k_q * (x[4] - alphadot_r[i])
+        u = de_0 + k_a * (x[X_ALPHA] - alpha_r[i]) + k_q * (x[X_Q] - alphadot_r[i])
         cmds[i] = clip(u, pa[AP_DE_MIN], pa[AP_DE_MAX])
         c = cmds[max(i - delay_steps, 0)]
-        if abs(x[3]) < 0.6:
+        if abs(x[X_ALPHA]) < 0.6:
             for s in range(4):
                 if s == 0:
                     xs[:] = x
@@ -145,20 +147,20 @@ class OracleProblem:
 
     def peak(self, X: np.ndarray) -> float:
         """Peak |h - h_d| (ft) over the horizon."""
-        return float(np.abs(X[:, 1] - self.h_d).max())
+        return float(np.abs(X[:, X_H] - self.h_d).max())
 
     def cost(self, u: np.ndarray, k_a: float, k_q: float) -> float:
         """A smooth peak (16-norm of the sampled |e_h|) plus penalties of the constraints."""
         X = self.trajectory(u, k_a, k_q)
-        e_h = X[::SAMPLE, 1] - self.h_d[::SAMPLE]
-        e_V = X[::SAMPLE, 0] - self.V_d[::SAMPLE]
-        hdot_err = X[-1, 0] * math.sin(X[-1, 2]) - self.hdot_d[-1]
+        e_h = X[::SAMPLE, X_H] - self.h_d[::SAMPLE]
+        e_V = X[::SAMPLE, X_V] - self.V_d[::SAMPLE]
+        hdot_err = X[-1, X_V] * math.sin(X[-1, X_GAMMA]) - self.hdot_d[-1]
         de_end = math.degrees(X[-1, X_DE] if self.servo else X[-1, X_CMD])
         penalty = 10.0 * np.sum(np.maximum(np.abs(e_V) - E_V_MAX, 0.0) ** 2)
         penalty += 10.0 * max(abs(hdot_err) - HDOT_END, 0.0) ** 2
-        penalty += 10.0 * max(abs(math.degrees(X[-1, 4])) - Q_END_DEG, 0.0) ** 2
+        penalty += 10.0 * max(abs(math.degrees(X[-1, X_Q])) - Q_END_DEG, 0.0) ** 2
         penalty += 10.0 * max(de_end - DE_END_DEG, 0.0) ** 2
-        penalty += float(np.sum(np.maximum(np.degrees(X[:, 3]) - 8.0, 0.0)))
+        penalty += float(np.sum(np.maximum(np.degrees(X[:, X_ALPHA]) - 8.0, 0.0)))
         return float(np.mean(np.abs(e_h) ** 16) ** (1.0 / 16.0)) + penalty
 
 
@@ -222,8 +224,9 @@ def optimise(problem: OracleProblem, u0: np.ndarray, k_a: float, k_q: float,
 def summary(problem: OracleProblem, X: np.ndarray) -> dict[str, float]:
     """Peak errors and extremes of a trajectory, in ft, ft/s and deg."""
     return {"peak_e_h": problem.peak(X),
-            "peak_e_V": float(np.abs(X[:, 0] - problem.V_d).max()),
-            "alpha_max": math.degrees(X[:, 3].max()), "q_max": math.degrees(X[:, 4].max()),
+            "peak_e_V": float(np.abs(X[:, X_V] - problem.V_d).max()),
+            "alpha_max": math.degrees(X[:, X_ALPHA].max()),
+            "q_max": math.degrees(X[:, X_Q].max()),
             "de_max": math.degrees((X[:, X_DE] if problem.servo else X[:, X_CMD]).max())}
 
 
@@ -259,9 +262,10 @@ def main() -> None:
         X, de = best_X, best_X[:, X_DE] if problem.servo else best_X[:, X_CMD]
         print("t (s) | e_h (ft) | e_V (ft/s) | alpha (deg) | q (deg/s) | elevator (deg) | phi")
         for i in range(0, len(problem.t), 100):
-            print(f"{problem.t[i]:.1f} | {X[i, 1] - problem.h_d[i]:.2f} | "
-                  f"{X[i, 0] - problem.V_d[i]:.2f} | {math.degrees(X[i, 3]):.2f} | "
-                  f"{math.degrees(X[i, 4]):.1f} | {math.degrees(de[i]):.1f} | {best_phi[i]:.2f}")
+            print(f"{problem.t[i]:.1f} | {X[i, X_H] - problem.h_d[i]:.2f} | "
+                  f"{X[i, X_V] - problem.V_d[i]:.2f} | {math.degrees(X[i, X_ALPHA]):.2f} | "
+                  f"{math.degrees(X[i, X_Q]):.1f} | {math.degrees(de[i]):.1f} | "
+                  f"{best_phi[i]:.2f}")
 
 
 if __name__ == "__main__":

@@ -448,8 +448,6 @@ def test_lost_draw_is_recoverable_by_its_physics():
         assert not feas.recovers(truth, x0, trim.phi, trim.delta_e, late, p), prof
 
 
-
-
 def test_altitude_oracle_integrates_the_truth():
     """The oracle of examples/altitude_oracle.py integrates the truth's equations through the
     loop's actuator block (realistic servo, rate limit, delay, fuel lag) as scipy does: its
@@ -470,7 +468,8 @@ def test_altitude_oracle_integrates_the_truth():
         X = problem.trajectory(u, 10.0, 1.0)
         t, cmd = problem.t, X[:, oracle.X_CMD]
         phi = np.interp(t, problem.phi_knots, u[len(problem.alpha_knots):])
-        dx, dxa, out = np.empty(11), np.empty(3), np.empty(14)
+        dx = np.empty(oracle.N_PLANT)
+        dxa, out = np.empty(oracle.X_CMD - oracle.N_PLANT), np.empty(oracle.X_CMD)
 
         def f(tt, s):
             i = min(int(tt / dt), len(t) - 2)
@@ -486,9 +485,10 @@ def test_altitude_oracle_integrates_the_truth():
         rate_max = problem.actuators[AP_DE_RATE_MAX]
         assert (np.abs(X[:, oracle.X_DE_RATE]) >= rate_max).mean() > 0.3   # rides the rate limit
         assert np.abs(np.diff(X[:, oracle.X_DE])).max() <= rate_max * dt * (1 + 1e-9)  # surface
-        return (np.abs(np.degrees(sol.y[3] - X[::every, 3])).max(),               # alpha, deg
-                np.abs(sol.y[1] - X[::every, 1]).max(),                           # h, ft
-                np.abs(np.degrees(sol.y[11] - X[::every, oracle.X_DE])).max())    # servo, deg
+        a, h, de = oracle.X_ALPHA, oracle.X_H, oracle.X_DE
+        return (np.abs(np.degrees(sol.y[a] - X[::every, a])).max(),               # alpha, deg
+                np.abs(sol.y[h] - X[::every, h]).max(),                           # h, ft
+                np.abs(np.degrees(sol.y[de] - X[::every, de])).max())             # servo, deg
 
     coarse, fine = discrepancy(oracle.DT), discrepancy(oracle.DT / 4)
     assert all(f < c / 2 for f, c in zip(fine, coarse)), (coarse, fine)
