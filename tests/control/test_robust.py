@@ -367,6 +367,29 @@ def test_large_error_taper_stops_the_relay_oscillation(taper):
     assert (late < 1.0) if taper else (late > 100.0), late
 
 
+@pytest.mark.parametrize("profile", ["ideal", "realistic"])
+@pytest.mark.parametrize("braking", [True, False])
+def test_braking_curve_stops_a_long_catch_up(braking, profile):
+    """(R6b) in the loop: random30 seed 1 draw 205 (truth trim elevator 17.5 deg) waits in the
+    governor (R6a) 18000 ft behind the prefilter, then catches up. With the PD alone the governed
+    reference overshoots the prefilter by about 900 ft while the vehicle, at its elevator
+    margin, lags it by hundreds of feet (140 ft at 180 s in the realistic loop), and the pitch
+    loop diverges (203 s ideal, 184 s realistic); on the braking curve the governed reference never passes the prefilter and the
+    vehicle is kept."""
+    import dataclasses
+
+    s = load_robust("robust")
+    s = dataclasses.replace(s, governor=dataclasses.replace(s.governor, braking=braking))
+    r = _draw(1, 205, s, 300.0, profile)
+    ahead = (np.asarray(r["h_g"]) - np.asarray(r["h_d"])).max()
+    if braking:
+        assert r.completed and ahead < 1.0, (r.status, ahead)
+    else:
+        # the realistic loop departs at 184 s, before the reference has passed the prefilter
+        assert not r.completed and r["t"][-1] > 150.0, r.status
+        assert ahead > 300.0 or profile == "realistic", ahead
+
+
 @pytest.mark.parametrize("adapt", [True, False])
 def test_elevator_effectiveness_keeps_a_weak_elevator(adapt):
     """(R12c) in the loop: random30 seed 2 draw 84 (ideal loop; CM_de -22 %, trim 17.1 deg of

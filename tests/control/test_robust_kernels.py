@@ -229,6 +229,52 @@ def test_governor_R6_transparent_and_bounded():
     assert (a, act) == (0.5, 1.0)
 
 
+def _catch_up(axis, x0, t_end=400.0, dt=0.01):
+    """Integrate a governed axis (Euler) from rest at x0 towards a reference at rest at 0; the
+    largest excursion beyond the reference."""
+    x, v, over = x0, 0.0, 0.0
+    for _ in range(int(t_end / dt)):
+        _, a, _, _ = axis(x, v, 0.0, 0.0, 0.0, 0.15, 1.0, -33.0, 33.0, -600.0, 600.0, 2.0, 6.0)
+        x, v = x + dt * v, v + dt * a
+        over = max(over, -x * math.copysign(1.0, x0))
+    return x, over
+
+
+def test_governor_R6b_braking_curve():
+    w, z, c = 0.15, 1.0, 6.0
+    # beyond 4 z^2 c/w^2 (1067 ft) the closing rate is sqrt(c |e|), not w e/(2 z)
+    _, _, a, _ = rk.governor_axis(-5000.0, 170.0, 0.0, 0.0, 0.0, w, z, -33.0, 33.0, -600.0,
+                                  600.0, 2.0, c)
+    assert a == pytest.approx(2.0 * z * w * (-170.0 + math.sqrt(c * 5000.0)))
+    # continuous where the two meet, and the PD below it
+    e_s = 4.0 * z * z * c / (w * w)
+    for e in (e_s * (1.0 - 1e-9), e_s * (1.0 + 1e-9), 0.5 * e_s):
+        v = w * e / (2.0 * z) - 5.0                    # a catch-up of 1.5 ft/s^2, not clipped
+        _, _, a, _ = rk.governor_axis(-e, v, 0.0, 0.0, 0.0, w, z, -33.0, 33.0, -600.0,
+                                      600.0, 2.0, c)
+        assert a == pytest.approx(w * w * e - 2.0 * z * w * v, rel=1e-6)
+
+
+def test_governor_R6b_long_catch_up_stops_at_the_reference():
+    """10000 ft behind: the clipped PD (the governor before R6b) overshoots by thousands of feet
+    (seed 1 draw 205: 880 ft above the prefilter at the end of its catch-up); the braking curve
+    arrives within a few feet."""
+    def clipped_pd(x, v, x_r, v_r, a_r, omega, zeta, a_lo, a_hi, v_lo, v_hi, tau, catch_max):
+        cu = omega * omega * (x_r - x) + 2.0 * zeta * omega * (v_r - v)
+        a = a_r + min(max(cu, -catch_max), catch_max)
+        a = max(min(a, (v_hi - v) / tau), (v_lo - v) / tau)
+        return v, min(max(a, a_lo), a_hi), a, 1.0
+
+    def pd_only(*args):
+        return rk.governor_axis(*args, False)
+
+    for x0 in (-10000.0, 10000.0):
+        x, over = _catch_up(rk.governor_axis, x0)
+        assert over < 20.0 and abs(x) < 1.0
+        assert _catch_up(clipped_pd, x0)[1] > 1000.0
+        assert _catch_up(pd_only, x0) == pytest.approx(_catch_up(clipped_pd, x0), abs=1e-6)
+
+
 def test_dead_zone_R7():
     assert rk.dead_zone(0.3, 0.1) == pytest.approx(0.2)
     assert rk.dead_zone(-0.3, 0.1) == pytest.approx(-0.2)

@@ -106,6 +106,7 @@ PARAMETER_NAMES = (
     "consistency_time", "consistency_chi2", "kf_q_d_inflation", "inflation_max",
     "q_boost", "boost_time", "de_rate_max", "trim_on", "trim_margin", "gov_trim", "cq_max", "de_trim0", "de_scale",
     "r_hdot_inv", "moment_ff", "fuel_trim_on", "fuel_trim_margin", "e_h_large", "k_h_large",
+    "gov_brake",
 )
 (P_QUASI_STATIC, P_PASSES, P_METHOD,
  P_K_H, P_K_GAMMA, P_K_ALPHA, P_K_Q, P_K_V, P_KAPPA, P_EB_V, P_EB_GAMMA, P_EB_ALPHA, P_EB_Q,
@@ -126,8 +127,8 @@ PARAMETER_NAMES = (
  P_CONSISTENCY_TIME, P_CONSISTENCY_CHI2, P_KF_Q_D_INFLATION, P_INFLATION_MAX,
  P_Q_BOOST, P_BOOST_TIME, P_DE_RATE_MAX, P_TRIM_ON, P_TRIM_MARGIN, P_GOV_TRIM, P_CQ_MAX, P_DE_TRIM0,
  P_DE_SCALE, P_R_HDOT_INV, P_MOMENT_FF, P_FUEL_TRIM_ON, P_FUEL_TRIM_MARGIN,
- P_E_H_LARGE, P_K_H_LARGE) = range(98)
-N_PARAMETERS = 98
+ P_E_H_LARGE, P_K_H_LARGE, P_GOV_BRAKE) = range(99)
+N_PARAMETERS = 99
 assert len(PARAMETER_NAMES) == N_PARAMETERS and len(STATE_NAMES) == C_THETA
 
 #: Scratch layout: the covariance and a product (6 x 6 each), premises x2 (2), x3 (3), the
@@ -196,7 +197,7 @@ def _altitude_governor(xc, r, pc, hddot_lo, hddot_hi, dxc):
     dxc[C_HG], dxc[C_HDOT_G], a, act = governor_axis(
         xc[C_HG], xc[C_HDOT_G], r[R_HD], r[R_HDOT_D], r[R_HDDOT_D], pc[P_GOV_OMEGA],
         pc[P_GOV_ZETA], a_lo, a_hi, -hm, hm, pc[P_GOV_TAU],
-        pc[P_CATCH_H])
+        pc[P_CATCH_H], pc[P_GOV_BRAKE] > 0.5)
     return xc[C_HG], xc[C_HDOT_G], a, act
 
 
@@ -213,7 +214,7 @@ def _velocity_governor(xc, r, pc, F_hat_V, g_V, dxc):
     dxc[C_VG], dxc[C_VDOT_G], _, act = governor_axis(
         xc[C_VG], xc[C_VDOT_G], r[R_VD], r[R_VDOT_D], r[R_VDDOT_D], pc[P_GOV_OMEGA],
         pc[P_GOV_ZETA], -math.inf, math.inf, min(lo, hi), max(lo, hi), pc[P_GOV_TAU],
-        pc[P_CATCH_V])
+        pc[P_CATCH_V], pc[P_GOV_BRAKE] > 0.5)
     return xc[C_VG], xc[C_VDOT_G], act
 
 
@@ -693,6 +694,7 @@ class RobustController(ControllerBlock):
             "de_rate_max": rad(ob.elevator_rate_limit_deg),
             "trim_on": float(pr.trim_protection), "trim_margin": rad(pr.trim_margin_deg),
             "gov_trim": float(gv.trim_bound),
+            "gov_brake": float(gv.braking),
             "cq_max": a.bound_elevator if a.elevator_effectiveness else 0.0,
             "de_trim0": de_trim0, "de_scale": rad(a.elevator_scale_deg),
             "r_hdot_inv": (1.0 / (ob.vertical_velocity_noise ** 2 * ob.sample_time)

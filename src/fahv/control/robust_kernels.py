@@ -436,21 +436,33 @@ def compensation_derivative(k, xi, g, x_c, x_c0, xi_next):
 
 
 @njit(cache=True, error_model="numpy")
-def governor_axis(x, v, x_r, v_r, a_r, omega, zeta, a_lo, a_hi, v_lo, v_hi, tau, catch_max):
+def governor_axis(x, v, x_r, v_r, a_r, omega, zeta, a_lo, a_hi, v_lo, v_hi, tau, catch_max,
+                  braking=True):
     """One axis of the reference governor, equation (R6).
 
-    a = a_r + S_C(omega^2 (x_r - x) + 2 zeta omega (v_r - v)): the reference's acceleration plus a
-    catch-up term clipped to [-catch_max, catch_max], then bounded so that the rate v approaches
-    its bounds [v_lo, v_hi] with time constant ``tau`` at most, then clipped to [a_lo, a_hi]. When
-    no bound is active and (x, v) start on the reference, x follows x_r exactly; a governed
-    reference catches up gently instead of switching between the acceleration bounds.
+    a = a_r + S_C(2 zeta omega (v_r - v + v*)) with v* = omega (x_r - x)/(2 zeta) clipped to
+    +-sqrt(catch_max abs(x_r - x)): the reference's acceleration plus a catch-up term clipped to
+    [-catch_max, catch_max], then bounded so that the rate v approaches its bounds [v_lo, v_hi]
+    with time constant ``tau`` at most, then clipped to [a_lo, a_hi]. For errors below
+    4 zeta^2 catch_max/omega^2 the catch-up is the PD omega^2 (x_r - x) + 2 zeta omega (v_r - v);
+    beyond, the closing rate follows the braking curve of a deceleration catch_max/2 (R6b), so a
+    long catch-up stops at the reference instead of overshooting it (``braking`` False: the PD
+    throughout, the governor before (R6b)). When no bound is active and
+    (x, v) start on the reference, x follows x_r exactly; a governed reference catches up gently
+    instead of switching between the acceleration bounds.
 
     Returns
     -------
     (x', v', a, active)
         ``active`` is 1.0 while a bound changes the acceleration.
     """
-    c = omega * omega * (x_r - x) + 2.0 * zeta * omega * (v_r - v)
+    e = x_r - x
+    # half the catch-up acceleration brakes: the velocity loop keeps the rest to follow the curve
+    v_star = omega / (2.0 * zeta) * e
+    if braking:
+        v_brake = math.sqrt(catch_max * abs(e))
+        v_star = min(max(v_star, -v_brake), v_brake)
+    c = 2.0 * zeta * omega * (v_r - v + v_star)
     a0 = a_r + c
     a = a_r + min(max(c, -catch_max), catch_max)
     a = min(a, (v_hi - v) / tau)

@@ -301,9 +301,10 @@ class Governor:
     hddot_max: float = 33.0    # ft/s^2; ~1 g: more loses the +-30 % cases at 0.1 rad/s prefilters
     rate_tau: float = 2.0      # s; how softly a rate bound is approached
     phi_margin: float = 0.03   # fuel-ratio headroom for the velocity feedback
-    catch_up_h: float = 6.0    # ft/s^2; catch-up acceleration of a lagging h_g (0.2 g)
+    catch_up_h: float = 6.0    # ft/s^2; catch-up of a lagging h_g (0.2 g); half brakes (R6b)
     catch_up_V: float = 5.0    # ft/s^2; catch-up acceleration of a lagging V_g
     trim_bound: bool = True    # h acceleration within what the trimmable alpha range gives (R6a)
+    braking: bool = True       # a long catch-up closes on a braking curve: it stops (R6b)
 
     def __post_init__(self) -> None:
         _check_fields("governor", self)
