@@ -298,15 +298,15 @@ def test_library_no_vehicle_lost(name, case, prof, preset):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("preset", [
-    pytest.param("robust", marks=pytest.mark.xfail(
-        reason="V, h, q only: targets of issue 13 not reached (docs/robust.md, section 3: 1 and 1 "
-               "vehicles lost, 79.7 % realistic)", strict=True)),
-    "robust-ins"])
-@pytest.mark.parametrize("prof, target", [("ideal", 0.95), ("realistic", 0.90)])
+@pytest.mark.parametrize("preset, prof, target", [
+    ("robust", "ideal", 0.95),
+    pytest.param("robust", "realistic", 0.90, marks=pytest.mark.xfail(
+        reason="V, h, q only: the realistic target of issue 13 is not reached (docs/robust.md, "
+               "section 3: 0 lost, 79.7 %)", strict=True)),
+    ("robust-ins", "ideal", 0.95), ("robust-ins", "realistic", 0.90)])
 def test_monte_carlo_targets(prof, target, preset):
     """random30, 1000 draws, seed 1: no vehicle lost and the issue's success rate (docs/robust.md,
-    sections 3 and 4: `robust-ins` 0 lost, 99.0 % and 97.0 %)."""
+    sections 3 and 4: `robust` 0 lost, 96.0 % ideal; `robust-ins` 0 lost, 99.0 % and 97.0 %)."""
     from fahv.sim.montecarlo import run_monte_carlo
 
     res = run_monte_carlo(1000, seed=1, controller=preset, profile=prof, progress=False)
@@ -534,10 +534,10 @@ def test_altitude_oracle_meets_the_bound_in_the_ideal_loop():
     assert s["peak_e_h"] < 2.0 and s["peak_e_V"] < 2.0, s
 
 
-def test_ins_preset_differs_in_six_keys():
+def test_ins_preset_differs_in_seven_keys():
     """``robust-ins`` is ``robust`` with the inertial vertical velocity in its observer (R2b),
-    the moment feedforward (R12d), a faster lift walk and the two outer-loop gains that measured
-    gamma allows."""
+    the moment feedforward (R12d), a faster lift walk, the two outer-loop gains that measured
+    gamma allows and the governor's PD catch-up without the braking curve (R6b)."""
     import dataclasses
 
     base, ins = load_robust("robust"), load_robust("robust-ins")
@@ -553,8 +553,9 @@ def test_ins_preset_differs_in_six_keys():
     assert same_observer == ob
     assert dataclasses.replace(ins.gains, k_gamma=g.k_gamma,
                                altitude_gain_max=g.altitude_gain_max) == g
+    assert base.governor.braking and not ins.governor.braking
     assert dataclasses.replace(ins, name=base.name, description=base.description,
-                               observer=ob, gains=g) == base
+                               observer=ob, gains=g, governor=base.governor) == base
     # its first vertical-velocity gain is one the 50 Hz flight computer's RK4 integrates
     assert -min(e.real for e in RobustController(ins).eigenvalues()) <= 80.0
 
