@@ -290,7 +290,8 @@ class Governor:
     """Reference governor (R6): V and h references followed within what the vehicle can do.
 
     Each axis is a second-order follower of the reference with its acceleration and rate bounded;
-    transparent when no bound binds. The velocity bounds are model-based: Vdot within
+    transparent when no bound binds; a lag of more than 4 zeta^2 catch_up/omega^2 closes on a
+    braking curve (R6b, ``braking``). The velocity bounds are model-based: Vdot within
     F_hat_V + g_V (1 + c_hat) phi for phi between the fuel limits less ``phi_margin``.
     """
 
