@@ -374,8 +374,8 @@ def test_braking_curve_stops_a_long_catch_up(braking, profile):
     governor (R6a) 18000 ft behind the prefilter, then catches up. With the PD alone the governed
     reference overshoots the prefilter by about 900 ft while the vehicle, at its elevator
     margin, lags it by hundreds of feet (140 ft at 180 s in the realistic loop), and the pitch
-    loop diverges (203 s ideal, 184 s realistic); on the braking curve the governed reference never passes the prefilter and the
-    vehicle is kept."""
+    loop diverges (203 s ideal, 184 s realistic); on the braking curve the governed reference
+    never passes the prefilter and the vehicle is kept."""
     import dataclasses
 
     s = load_robust("robust")

@@ -257,7 +257,7 @@ def test_governor_R6b_braking_curve():
 
 def test_governor_R6b_long_catch_up_stops_at_the_reference():
     """10000 ft behind: the clipped PD (the governor before R6b) overshoots by thousands of feet
-    (seed 1 draw 205: 880 ft above the prefilter at the end of its catch-up); the braking curve
+    (seed 1 draw 205: about 900 ft above the prefilter at the end of its catch-up); the braking curve
     arrives within a few feet."""
     def clipped_pd(x, v, x_r, v_r, a_r, omega, zeta, a_lo, a_hi, v_lo, v_hi, tau, catch_max):
         cu = omega * omega * (x_r - x) + 2.0 * zeta * omega * (v_r - v)

@@ -458,10 +458,11 @@ def governor_axis(x, v, x_r, v_r, a_r, omega, zeta, a_lo, a_hi, v_lo, v_hi, tau,
     """
     e = x_r - x
     c = omega * omega * e + 2.0 * zeta * omega * (v_r - v)
-    # half the catch-up acceleration brakes: the velocity loop keeps the rest to follow the curve
-    v_brake = math.sqrt(catch_max * abs(e))
-    if braking and omega * abs(e) > 2.0 * zeta * v_brake:
-        c = 2.0 * zeta * omega * (v_r - v + math.copysign(v_brake, e))
+    if braking:
+        # half the catch-up acceleration brakes: the velocity loop keeps the rest to follow it
+        v_brake = math.sqrt(catch_max * abs(e))
+        if omega * abs(e) > 2.0 * zeta * v_brake:
+            c = 2.0 * zeta * omega * (v_r - v + math.copysign(v_brake, e))
     a0 = a_r + c
     a = a_r + min(max(c, -catch_max), catch_max)
     a = min(a, (v_hi - v) / tau)
