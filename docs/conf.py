@@ -76,6 +76,7 @@ API_MODULES: dict[str, list[str]] = {
     "fahv.sim": ["scenario", "profiles", "requirements", "run", "loop", "stability",
                  "results", "montecarlo", "linear", "compare"],
     "fahv.noise": [],
+    "fahv.compiled_cache": [],
     "fahv.reproduce": [],
     "fahv.realism": [],
     "fahv.plots": [],

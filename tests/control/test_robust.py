@@ -302,11 +302,11 @@ def test_library_no_vehicle_lost(name, case, prof, preset):
     ("robust", "ideal", 0.95),
     pytest.param("robust", "realistic", 0.90, marks=pytest.mark.xfail(
         reason="V, h, q only: the realistic target of issue 13 is not reached (docs/robust.md, "
-               "section 3: 0 lost, 79.7 %)", strict=True)),
+               "section 3: 1 lost, 84.5 %)", strict=True)),
     ("robust-ins", "ideal", 0.95), ("robust-ins", "realistic", 0.90)])
 def test_monte_carlo_targets(prof, target, preset):
     """random30, 1000 draws, seed 1: no vehicle lost and the issue's success rate (docs/robust.md,
-    sections 3 and 4: `robust` 0 lost, 96.0 % ideal; `robust-ins` 0 lost, 99.0 % and 97.0 %)."""
+    sections 3 and 4: `robust` 0 lost, 95.8 % ideal; `robust-ins` 0 lost, 99.0 % and 97.0 %)."""
     from fahv.sim.montecarlo import run_monte_carlo
 
     res = run_monte_carlo(1000, seed=1, controller=preset, profile=prof, progress=False)
@@ -314,23 +314,65 @@ def test_monte_carlo_targets(prof, target, preset):
     assert res.success_rate >= target
 
 
+def test_start_priors_cover_the_uncertainty_class():
+    """The lift-residual prior of (R3) against what the vehicle starts with: the truth's
+    flight-path rate at the nominal trim over 300 random30 draws (1-sigma about 1e-3 rad/s) and
+    in the +/-30 % cases (1.2e-3) lies within 1.5 sigma of the prior, which is not wider than
+    three times the class's spread; the lift-slope prior is the class's 30 %."""
+    from fahv.sim.montecarlo import MonteCarloStudy, draw_run
+    from fahv.vehicle.eom import plant_rhs
+    from fahv.vehicle.trim import trim_level
+    from fahv.vehicle.uncertainty import apply_perturbation, uncertainty_case
+
+    vehicle, sc = default_parameters(), paper_scenario()
+    ist = sc.initial_state
+    x0 = np.array([ist.V, ist.h, ist.gamma, ist.alpha, ist.q, *ist.eta])
+    trim = trim_level(ist.V, ist.h, vehicle)
+    dx = np.empty(11)
+
+    def residual(truth):
+        plant_rhs(x0, trim.phi, trim.delta_e, truth.to_array(), dx)
+        return dx[2]
+
+    draws = np.array([residual(draw_run(MonteCarloStudy(n_runs=i + 1, seed=1), i, vehicle, None,
+                                        sc, None)[0]) for i in range(300)])
+    corners = [residual(apply_perturbation(vehicle, uncertainty_case(c, 0)))
+               for c in ("plus30", "minus30")]
+    ob = load_robust("robust").observer
+    assert 0.8e-3 < draws.std() < 1.2e-3, draws.std()
+    assert np.abs(draws).max() < 1.5 * ob.initial_lift
+    assert max(abs(c) for c in corners) < ob.initial_lift < 3.0 * draws.std()
+    assert ob.initial_lift_slope == 0.3
+
+
+#: the observer's start priors before they were matched to the uncertainty class (docs/robust.md)
+NARROW_SLOPE_PRIOR = {"initial_lift": 3e-3, "initial_lift_slope": 0.1}
+
+
+@pytest.mark.parametrize("priors", ["shipped", "narrow slope"])
 @pytest.mark.parametrize("walk", [None, 0.0])
-def test_innovation_test_keeps_a_drifting_observer(walk):
-    """(R3a) in the loop: random30 seed 2 draw 436 (ideal loop, net direct lift +0.33) drifts
-    without the innovation test (the altitude estimate leaves the measurement, alpha_hat
-    follows; the design before (R4b), (R6a), (R12c) lost the vehicle at about 23 s); with it the
-    lift walk opens and the estimates stay with the truth."""
+def test_innovation_test_keeps_a_drifting_observer(walk, priors):
+    """(R3a) in the loop: random30 seed 2 draw 436 (ideal loop, net direct lift +0.33). With the
+    lift-slope prior at a third of the 30 % class it drifts without the innovation test (the
+    altitude estimate leaves the measurement, alpha_hat follows; the design before (R4b), (R6a),
+    (R12c) lost the vehicle at about 23 s); with the test the lift walk opens and the estimates
+    stay with the truth. With the shipped priors the slope state takes the error and the
+    observer does not drift, test or not."""
     import dataclasses
 
     s = load_robust("robust")
+    ob = s.observer
+    if priors != "shipped":
+        ob = dataclasses.replace(ob, **NARROW_SLOPE_PRIOR)
     if walk is not None:
-        s = dataclasses.replace(s, observer=dataclasses.replace(s.observer, inflation_walk=walk))
-    r = _draw(2, 436, s, 30.0)
+        ob = dataclasses.replace(ob, inflation_walk=walk)
+    r = _draw(2, 436, dataclasses.replace(s, observer=ob), 30.0)
     assert r.completed, r.message
     drift = np.abs(r["innovation_h"][r["t"] > 10.0]).max()
     alpha_error = r.metrics["max_abs_alpha_error_settled_deg"]
-    if walk is None:
+    if walk is None and priors != "shipped":
         assert np.abs(r["innovation_mean"]).max() > 0.5     # the test did fire
+    if walk is None or priors == "shipped":
         assert drift < 2.0 and alpha_error < 0.25, (drift, alpha_error)
     else:
         assert drift > 5.0 and alpha_error > 0.5, (drift, alpha_error)
@@ -373,21 +415,21 @@ def test_braking_curve_stops_a_long_catch_up(braking, profile):
     """(R6b) in the loop: random30 seed 1 draw 205 (truth trim elevator 17.5 deg) waits in the
     governor (R6a) 18000 ft behind the prefilter, then catches up. With the PD alone the governed
     reference overshoots the prefilter by about 900 ft while the vehicle, at its elevator
-    margin, lags it by hundreds of feet (140 ft at 180 s in the realistic loop), and the pitch
-    loop diverges (203 s ideal, 184 s realistic); on the braking curve the governed reference
-    never passes the prefilter and the vehicle is kept."""
+    margin, lags it by hundreds of feet, and the pitch loop diverges (at 203 s in the ideal loop);
+    on the braking curve the governed reference never passes the prefilter and the vehicle is
+    kept. In the realistic loop (lost at 184 s with the PD before the start priors were matched
+    to the uncertainty class) the catch-up now ends below the prefilter with either."""
     import dataclasses
 
     s = load_robust("robust")
     s = dataclasses.replace(s, governor=dataclasses.replace(s.governor, braking=braking))
     r = _draw(1, 205, s, 300.0, profile)
     ahead = (np.asarray(r["h_g"]) - np.asarray(r["h_d"])).max()
-    if braking:
+    if braking or profile == "realistic":
         assert r.completed and ahead < 1.0, (r.status, ahead)
     else:
-        # the realistic loop departs at 184 s, before the reference has passed the prefilter
         assert not r.completed and r["t"][-1] > 150.0, r.status
-        assert ahead > 300.0 or profile == "realistic", ahead
+        assert ahead > 300.0, ahead
 
 
 @pytest.mark.parametrize("adapt", [True, False])
@@ -534,10 +576,11 @@ def test_altitude_oracle_meets_the_bound_in_the_ideal_loop():
     assert s["peak_e_h"] < 2.0 and s["peak_e_V"] < 2.0, s
 
 
-def test_ins_preset_differs_in_seven_keys():
+def test_ins_preset_differs_in_nine_keys():
     """``robust-ins`` is ``robust`` with the inertial vertical velocity in its observer (R2b),
-    the moment feedforward (R12d), a faster lift walk, the two outer-loop gains that measured
-    gamma allows and the governor's PD catch-up without the braking curve (R6b)."""
+    the moment feedforward (R12d), a faster lift walk, the wider lift and lift-slope priors its
+    studies were made with, the two outer-loop gains that measured gamma allows and the
+    governor's PD catch-up without the braking curve (R6b)."""
     import dataclasses
 
     base, ins = load_robust("robust"), load_robust("robust-ins")
@@ -548,8 +591,10 @@ def test_ins_preset_differs_in_seven_keys():
     same_observer = dataclasses.replace(ins.observer, vertical_velocity=False,
                                         moment_feedforward=False,
                                         initial_gamma_deg=ob.initial_gamma_deg,
-                                        lift_walk=ob.lift_walk)
+                                        lift_walk=ob.lift_walk, initial_lift=ob.initial_lift,
+                                        initial_lift_slope=ob.initial_lift_slope)
     assert ins.observer.lift_walk == 2.0 * ob.lift_walk
+    assert (ins.observer.initial_lift, ins.observer.initial_lift_slope) == (3e-3, 0.1)
     assert same_observer == ob
     assert dataclasses.replace(ins.gains, k_gamma=g.k_gamma,
                                altitude_gain_max=g.altitude_gain_max) == g

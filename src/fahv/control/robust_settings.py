@@ -97,10 +97,10 @@ class RobustObserver:
     initial_altitude: float = 0.6     # ft: 1-sigma of h_hat(0); < 1 ft: (R3) stable at 50 Hz
     initial_gamma_deg: float = 0.01   # deg: the flight starts level
     initial_alpha_deg: float = 0.05   # deg: alpha_hat(0) is the nominal trim
-    initial_lift: float = 3e-3        # rad/s: 1-sigma at engagement, ~70 % of g/V (direct lift)
+    initial_lift: float = 2e-3        # rad/s: 1-sigma at engagement; random30 starts: 1e-3
     initial_bias_deg: float = 0.01    # deg/s: twice the gyro-bias class of the realistic profile
     bias_bound_deg: float = 0.007     # deg/s: projection bound of b_hat, 1.4 x the gyro's class
-    initial_lift_slope: float = 0.1   # 1-sigma of the lift-slope error at engagement, fraction
+    initial_lift_slope: float = 0.3   # 1-sigma of the lift-slope error: the 30 % class
     lift_slope_walk: float = 1e-3     # fraction per sqrt(s): the slope error is a constant
     lift_slope_bound: float = 0.6     # projection bound, fraction: twice the 30 % uncertainty
     estimate_lift_slope: bool = True  # adaptive lift slope in the observer and the laws

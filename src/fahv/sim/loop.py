@@ -29,14 +29,13 @@ from __future__ import annotations
 
 import hashlib
 import math
-import re
 import types
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 from numba import njit
 
+from fahv.compiled_cache import package_fingerprint
 from fahv.control.references import (N_REFERENCES, R_HD, R_VD, reference_derivatives,
                                      reference_outputs)
 from fahv.vehicle.actuators import actuator_derivatives, actuator_positions, AP_DE_RATE_MAX, \
@@ -469,30 +468,6 @@ def _rebind(fn, tag: str, **names):
     return f
 
 
-@lru_cache(maxsize=1)
-def _package_fingerprint() -> str:
-    """Hash of the sources compiled code can see: numba's cache does not see changes in callees.
-
-    These are the modules that define compiled functions and the package modules they import from
-    (whose constants compiled code freezes); a change elsewhere (the command line, plots, results)
-    keeps the cached loops.
-    """
-    root = Path(__file__).resolve().parent.parent
-    sources = {p: p.read_text(encoding="utf-8") for p in root.rglob("*.py")}
-    seen = set()
-    for p, text in sources.items():
-        if "njit" not in text:
-            continue
-        seen.add(p)
-        for mod in re.findall(r"^\s*from fahv\.([\w.]+) import", text, flags=re.M):
-            base = root.joinpath(*mod.split("."))
-            seen.update(q for q in (base.with_suffix(".py"), base / "__init__.py") if q in sources)
-    h = hashlib.sha1()
-    for p in sorted(seen):
-        h.update(str(p.relative_to(root)).encode() + sources[p].encode())
-    return h.hexdigest()[:10]
-
-
 def _kernel_tag(kernel) -> tuple[str, bool]:
     """A name unique to the kernel and its source, and whether the result may be cached on disk."""
     py = kernel.py_func
@@ -503,7 +478,7 @@ def _kernel_tag(kernel) -> tuple[str, bool]:
     except OSError:
         return name, False
     cacheable = src.suffix == ".py" and py.__module__ != "__main__"
-    h = hashlib.sha1(text + _package_fingerprint().encode()).hexdigest()[:10]
+    h = hashlib.sha1(text + package_fingerprint().encode()).hexdigest()[:10]
     return f"{name}_{h}", cacheable
 
 
