@@ -1,4 +1,4 @@
-"""Where the robust observer's start priors come from, and what the altitude noise costs at the start.
+"""Where the robust observer's start priors come from, and what the noise costs at the start.
 
 1. The lift residual the observer (R2) starts with: the truth's flight-path rate at the nominal
    trim the vehicle starts from, over the random30 draws of each study seed, and for the +/-30 %
@@ -8,7 +8,7 @@
    an exact model, what the run loses of the 5 ft altitude budget is the start through 1 ft of
    altitude noise.
 
-Run: ``python examples/robust_priors.py`` (about a minute; ``--seed 1 --seed 2`` by default).
+Run: ``python examples/robust_priors.py`` (about 20 s; ``--seed 1 --seed 2`` by default).
 ``--set observer.initial_lift=0.003`` flies part 2 with a changed setting.
 """
 
@@ -41,15 +41,13 @@ def start_residual(truth, x0, trim) -> float:
 
 
 def with_settings(settings, items: list[str]):
-    """``settings`` with ``group.field=value`` items applied (numbers and true/false)."""
+    """``settings`` with ``group.field=value`` items applied (numbers and true/false), validated."""
+    changes = {}
     for item in items:
         key, value = item.split("=", 1)
-        group, name = key.split(".")
         parsed = {"true": True, "false": False}.get(value.lower())
-        parsed = float(value) if parsed is None else parsed
-        sub = dataclasses.replace(getattr(settings, group), **{name: parsed})
-        settings = dataclasses.replace(settings, **{group: sub})
-    return settings
+        changes[key.replace(".", "__")] = float(value) if parsed is None else parsed
+    return settings.replace(**changes)
 
 
 def main() -> None:
@@ -82,7 +80,8 @@ def main() -> None:
         vehicle, RobustController(settings), short, profile=load_profile("realistic"),
         truth=vehicle, noise_key=(99, k), check_step=False)).metrics["max_abs_e_h"]
         for k in range(args.noise_runs)])
-    print(f"2. noise floor: {args.controller} {' '.join(args.set)}, nominal vehicle, realistic "
+    label = " ".join([args.controller, *args.set])
+    print(f"2. noise floor: {label}, nominal vehicle, realistic "
           f"profile, {args.noise_runs} noise keys, 6 s: largest |e_h| median {np.median(peaks):.2f}"
           f" ft, 90 % {np.percentile(peaks, 90):.2f} ft, largest {peaks.max():.2f} ft")
 

@@ -42,7 +42,7 @@ def _edit(path: Path, text: str) -> None:
 def test_purge_drops_caches_only_when_compiled_sources_change(tmp_path):
     pkg = _tree(tmp_path)
     _fake_caches(pkg)
-    assert purge_stale_caches(pkg) == 2                 # no stamp yet: the caches are of unknown make
+    assert purge_stale_caches(pkg) == 2                 # no stamp yet: caches of unknown make
     assert cache_files(pkg) == []
     assert (pkg / "__pycache__" / STAMP_NAME).read_text().strip() == fingerprint(pkg)
     _fake_caches(pkg)
