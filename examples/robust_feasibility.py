@@ -102,7 +102,7 @@ def main() -> None:
     vehicle = default_parameters()
     sc = paper_scenario()
     ist = sc.initial_state
-    x0 = np.array([ist.V, ist.h, ist.gamma, ist.alpha, ist.q, *ist.eta])
+    x0 = ist.as_array()
     nominal_trim = trim_level(ist.V, ist.h, vehicle)
     profiles = {"ideal": load_profile("ideal"), "realistic": load_profile("realistic")}
     print("| draw | truth trim elevator (deg) | reaction budget ideal / realistic (ms) | "

@@ -25,17 +25,17 @@ from fahv.sim.montecarlo import MonteCarloStudy, draw_run
 from fahv.sim.profiles import load_profile
 from fahv.sim.run import prepare, run_prepared
 from fahv.sim.scenario import paper_scenario
-from fahv.vehicle.eom import plant_rhs
+from fahv.vehicle.eom import N_STATES, STATE_NAMES, plant_rhs
 from fahv.vehicle.parameters import default_parameters
 from fahv.vehicle.trim import trim_level
 from fahv.vehicle.uncertainty import apply_perturbation, uncertainty_case
 
-GAMMA = 2          # index of gamma in the plant state (V, h, gamma, alpha, q, eta...)
+GAMMA = STATE_NAMES.index("gamma")
 
 
 def start_residual(truth, x0, trim) -> float:
     """The truth's flight-path rate (rad/s) at the nominal trim: the lift the model lacks."""
-    dx = np.empty(11)
+    dx = np.empty(N_STATES)
     plant_rhs(x0, trim.phi, trim.delta_e, truth.to_array(), dx)
     return float(dx[GAMMA])
 
@@ -61,7 +61,7 @@ def main() -> None:
     vehicle = default_parameters()
     sc = paper_scenario()
     ist = sc.initial_state
-    x0 = np.array([ist.V, ist.h, ist.gamma, ist.alpha, ist.q, *ist.eta])
+    x0 = ist.as_array()
     trim = trim_level(ist.V, ist.h, vehicle)
     print("1. lift residual at the start (rad/s): the truth's flight-path rate at the nominal trim")
     for case in ("plus30", "minus30"):

@@ -320,19 +320,16 @@ def test_start_priors_cover_the_uncertainty_class():
     in the +/-30 % cases (1.2e-3) lies within 1.5 sigma of the prior, which is not wider than
     three times the class's spread; the lift-slope prior is the class's 30 %."""
     from fahv.sim.montecarlo import MonteCarloStudy, draw_run
-    from fahv.vehicle.eom import plant_rhs
     from fahv.vehicle.trim import trim_level
     from fahv.vehicle.uncertainty import apply_perturbation, uncertainty_case
 
+    priors = _example("robust_priors")
     vehicle, sc = default_parameters(), paper_scenario()
     ist = sc.initial_state
-    x0 = np.array([ist.V, ist.h, ist.gamma, ist.alpha, ist.q, *ist.eta])
-    trim = trim_level(ist.V, ist.h, vehicle)
-    dx = np.empty(11)
+    x0, trim = ist.as_array(), trim_level(ist.V, ist.h, vehicle)
 
     def residual(truth):
-        plant_rhs(x0, trim.phi, trim.delta_e, truth.to_array(), dx)
-        return dx[2]
+        return priors.start_residual(truth, x0, trim)
 
     draws = np.array([residual(draw_run(MonteCarloStudy(n_runs=i + 1, seed=1), i, vehicle, None,
                                         sc, None)[0]) for i in range(300)])
@@ -505,7 +502,7 @@ def test_lost_draw_is_recoverable_by_its_physics():
     truth, _, _ = draw_run(MonteCarloStudy(n_runs=48, seed=1), 47, vehicle, RobustController(),
                            sc, None)
     ist = sc.initial_state
-    x0 = np.array([ist.V, ist.h, ist.gamma, ist.alpha, ist.q, *ist.eta])
+    x0 = ist.as_array()
     trim = trim_level(ist.V, ist.h, vehicle)
     for prof, early, late in (("ideal", 0.15, 0.25), ("realistic", 0.08, 0.11)):
         p = load_profile(prof)
