@@ -302,11 +302,11 @@ def test_library_no_vehicle_lost(name, case, prof, preset):
     ("robust", "ideal", 0.95),
     pytest.param("robust", "realistic", 0.90, marks=pytest.mark.xfail(
         reason="V, h, q only: the realistic target of issue 13 is not reached (docs/robust.md, "
-               "section 3: 1 lost, 84.5 %)", strict=True)),
+               "section 3: 0 lost, 84.7 %)", strict=True)),
     ("robust-ins", "ideal", 0.95), ("robust-ins", "realistic", 0.90)])
 def test_monte_carlo_targets(prof, target, preset):
     """random30, 1000 draws, seed 1: no vehicle lost and the issue's success rate (docs/robust.md,
-    sections 3 and 4: `robust` 0 lost, 95.8 % ideal; `robust-ins` 0 lost, 99.0 % and 97.0 %)."""
+    sections 3 and 4: `robust` 0 lost, 95.7 % ideal; `robust-ins` 0 lost, 99.0 % and 97.0 %)."""
     from fahv.sim.montecarlo import run_monte_carlo
 
     res = run_monte_carlo(1000, seed=1, controller=preset, profile=prof, progress=False)
@@ -393,10 +393,14 @@ def test_large_error_taper_stops_the_relay_oscillation(taper):
     """(R10) in the loop: random30 seed 2 draw 315, realistic, lost by `robust` at 262 s before
     the large-error taper. Its start swings the altitude by 13 ft, the alpha command runs between
     its limits, and with the stiff factor (3) at large errors the swing grows (over 100 ft by
-    30-60 s); with the correction held beyond 8 ft the loop settles (under 1 ft after 30 s)."""
+    30-60 s); with the correction held beyond 8 ft the loop settles (under 1 ft after 30 s).
+    Flown with the elevator effectiveness learnt as when the taper was made (boosted, at any
+    deflection (R12c)): with the shipped learning this draw's start swings by 8 ft only and
+    settles without the taper too; the taper is what holds a larger swing."""
     import dataclasses
 
-    s = load_robust("robust")
+    s = load_robust("robust").replace(adaptation__elevator_boost=True,
+                                      adaptation__elevator_move_deg=0.0)
     if not taper:
         s = dataclasses.replace(s, gains=dataclasses.replace(s.gains, altitude_error_large=0.0))
     r = _draw(2, 315, s, 60.0, "realistic")
@@ -411,36 +415,112 @@ def test_large_error_taper_stops_the_relay_oscillation(taper):
 def test_braking_curve_stops_a_long_catch_up(braking, profile):
     """(R6b) in the loop: random30 seed 1 draw 205 (truth trim elevator 17.5 deg) waits in the
     governor (R6a) 18000 ft behind the prefilter, then catches up. With the PD alone the governed
-    reference overshoots the prefilter by about 900 ft while the vehicle, at its elevator
-    margin, lags it by hundreds of feet, and the pitch loop diverges (at 203 s in the ideal loop);
-    on the braking curve the governed reference never passes the prefilter and the vehicle is
-    kept. In the realistic loop (lost at 184 s with the PD before the start priors were matched
-    to the uncertainty class) the catch-up now ends below the prefilter with either."""
-    import dataclasses
-
-    s = load_robust("robust")
-    s = dataclasses.replace(s, governor=dataclasses.replace(s.governor, braking=braking))
+    reference overshoots the prefilter by hundreds of feet (about 700 ft ideal, 300 ft
+    realistic) while the vehicle, at its elevator margin, lags it; on the braking curve the
+    governed reference never passes the prefilter. With the elevator effectiveness learnt as
+    when the curve was made (boosted, at any deflection (R12c)) the PD's overshoot loses the
+    vehicle in the ideal loop (at 202 s); with the shipped learning the vehicle is kept either
+    way (the overshoot stays)."""
+    s = load_robust("robust").replace(governor__braking=braking)
     r = _draw(1, 205, s, 300.0, profile)
     ahead = (np.asarray(r["h_g"]) - np.asarray(r["h_d"])).max()
-    if braking or profile == "realistic":
-        assert r.completed and ahead < 1.0, (r.status, ahead)
+    assert r.completed, r.status
+    if braking:
+        assert ahead < 1.0, ahead
     else:
+        assert ahead > 200.0, ahead
+    if not braking and profile == "ideal":
+        old = s.replace(adaptation__elevator_boost=True, adaptation__elevator_move_deg=0.0)
+        r = _draw(1, 205, old, 300.0, profile)
+        ahead = (np.asarray(r["h_g"]) - np.asarray(r["h_d"])).max()
         assert not r.completed and r["t"][-1] > 150.0, r.status
         assert ahead > 300.0, ahead
 
 
+@pytest.mark.parametrize("boost", [False, True])
+def test_elevator_effectiveness_learns_without_the_boost(boost):
+    """(R12c) at engagement: random30 seed 1 draw 851, realistic loop (CM_de -29 %, CM_alpha
+    +25 %, truth trim 10.8 deg). Learnt with the pitch predictor's boost (R12b), c_q reaches the
+    truth's -0.29 within 0.25 s while the surface slews at its 60 deg/s rate limit; the law's
+    gain 1/(1 + c_q) rises with it, the rate-limited pitch loop oscillates with growing
+    amplitude and alpha leaves the envelope before 2 s. Learnt without the boost, c_q moves
+    over about a second and the pitch rate stays within a few deg/s."""
+    s = load_robust("robust").replace(adaptation__elevator_boost=boost)
+    r = _draw(1, 851, s, 12.0, "realistic")
+    t, c_q = np.asarray(r["t"]), np.asarray(r["c_q_hat"])
+    early = np.interp(0.25, t, c_q)
+    if boost:
+        assert not r.completed and t[-1] < 2.5, r.status
+        assert early < -0.2, early
+    else:
+        assert r.completed, r.message
+        assert early > -0.15, early
+        assert np.degrees(np.abs(np.asarray(r["q"]))).max() < 8.0
+
+
+@pytest.mark.parametrize("gated", [True, False])
+def test_elevator_effectiveness_does_not_drift_while_held(gated):
+    """(R12c) learnt in proportion to the deflection's move from its recent average: random30
+    seed 1 draw 205, ideal loop (CM_de -24 %, truth trim 17.5 deg). After its start the elevator
+    is held at 16-17 deg through a governed climb of 200 s; c_q is at its bound -0.35 at 140 s.
+    Learning at any deflection, c_q and the moment residual explain the same moment and c_q
+    drifts past the nominal (above 0 at 200 s, against the truth's -0.24), and the vehicle is
+    lost at 214 s. Gated, c_q stays within 0.15 of the truth and the run goes on."""
+    move = load_robust("robust").adaptation.elevator_move_deg if gated else 0.0
+    s = load_robust("robust").replace(adaptation__elevator_move_deg=move)
+    r = _draw(1, 205, s, 230.0)
+    t, c_q = np.asarray(r["t"]), np.asarray(r["c_q_hat"])
+    assert np.interp(140.0, t, c_q) < -0.3
+    held = np.interp(200.0, t, c_q)
+    if gated:
+        assert r.completed, r.message
+        assert abs(held + 0.24) < 0.15, held
+    else:
+        assert held > 0.0, held
+        assert not r.completed and t[-1] > 200.0, r.status
+
+
+@pytest.mark.parametrize("margin", [0.0, 1.0])
+def test_fuel_cut_starts_before_the_elevator_limit(margin):
+    """(R4c) with its margin: random30 seed 12 draw 139, realistic loop (truth trim 13.7 deg,
+    a reaction budget of 59 ms). The elevator law asks for more than the nose-down limit within
+    0.1 s; with the cut at the limit itself the fuel valve's lag leaves the thrust line's
+    nose-up moment on a little longer and alpha runs away at 1.2 s. Cut from 1 deg before the
+    limit, alpha turns back and the draw completes (with a large transient: it fails its
+    tracking requirements, it is not lost)."""
+    s = load_robust("robust").replace(protection__fuel_margin_deg=margin)
+    r = _draw(12, 139, s, 12.0, "realistic")
+    if margin > 0.0:
+        assert r.completed, r.message
+    else:
+        assert not r.completed and r["t"][-1] < 2.0, r.status
+
+
 @pytest.mark.parametrize("adapt", [True, False])
 def test_elevator_effectiveness_keeps_a_weak_elevator(adapt):
-    """(R12c) in the loop: random30 seed 2 draw 84 (ideal loop; CM_de -22 %, trim 17.1 deg of
-    the 20) is lost at about 1.2 s when the moment residual alone must follow the weaker
-    elevator; with c_q the estimate is weaker than nominal and the run goes on. Flown without
-    the fuel protection (R4c), which since keeps this draw by itself: the test isolates (R12c)."""
-    import dataclasses
+    """(R12c) in the loop, as shipped: random30 seed 1 draw 47, realistic loop (truth trim
+    17.2 deg of the 20). With c_q the estimate ends weaker than nominal and the run goes on;
+    with the moment residual alone following the weaker elevator, alpha leaves the envelope
+    at about 2.5 s (the fuel protection (R4c) on in both)."""
+    s = load_robust("robust").replace(adaptation__elevator_effectiveness=adapt)
+    r = _draw(1, 47, s, 12.0, "realistic")
+    if adapt:
+        assert r.completed, r.message
+        assert r["c_q_hat"][-1] < -0.1
+    else:
+        assert not r.completed and r["t"][-1] < 4.0, r.message
 
-    s = load_robust("robust")
-    s = dataclasses.replace(s, adaptation=dataclasses.replace(s.adaptation,
-                                                              elevator_effectiveness=adapt),
-                            protection=dataclasses.replace(s.protection, fuel_protection=False))
+
+@pytest.mark.parametrize("adapt", [True, False])
+def test_boosted_elevator_effectiveness_keeps_a_weak_elevator_alone(adapt):
+    """(R12c) learnt with the boost (R12b), as in `robust-ins`: random30 seed 2 draw 84 (ideal
+    loop; CM_de -22 %, trim 17.1 deg of the 20) is lost at about 1.2 s when the moment residual
+    alone must follow the weaker elevator; with c_q the estimate is weaker than nominal and the
+    run goes on. Flown without the fuel protection (R4c), which keeps this draw by itself: the
+    test isolates (R12c)."""
+    s = load_robust("robust").replace(adaptation__elevator_effectiveness=adapt,
+                                      adaptation__elevator_boost=True,
+                                      protection__fuel_protection=False)
     r = _draw(2, 84, s, 12.0)
     if adapt:
         assert r.completed, r.message
@@ -573,11 +653,13 @@ def test_altitude_oracle_meets_the_bound_in_the_ideal_loop():
     assert s["peak_e_h"] < 2.0 and s["peak_e_V"] < 2.0, s
 
 
-def test_ins_preset_differs_in_nine_keys():
+def test_ins_preset_differs_in_twelve_keys():
     """``robust-ins`` is ``robust`` with the inertial vertical velocity in its observer (R2b),
     the moment feedforward (R12d), a faster lift walk, the wider lift and lift-slope priors its
-    studies were made with, the two outer-loop gains that measured gamma allows and the
-    governor's PD catch-up without the braking curve (R6b)."""
+    studies were made with, the two outer-loop gains that measured gamma allows, the
+    governor's PD catch-up without the braking curve (R6b), and the elevator effectiveness
+    (R12c) and the fuel cut (R4c) of its studies (boosted learning at any deflection, no
+    margin)."""
     import dataclasses
 
     base, ins = load_robust("robust"), load_robust("robust-ins")
@@ -596,8 +678,16 @@ def test_ins_preset_differs_in_nine_keys():
     assert dataclasses.replace(ins.gains, k_gamma=g.k_gamma,
                                altitude_gain_max=g.altitude_gain_max) == g
     assert base.governor.braking and not ins.governor.braking
+    assert not base.adaptation.elevator_boost and ins.adaptation.elevator_boost
+    assert base.adaptation.elevator_move_deg > 0.0 and ins.adaptation.elevator_move_deg == 0.0
+    assert (base.protection.fuel_margin_deg, ins.protection.fuel_margin_deg) == (1.0, 0.0)
     assert dataclasses.replace(ins, name=base.name, description=base.description,
-                               observer=ob, gains=g, governor=base.governor) == base
+                               observer=ob, gains=g, governor=base.governor,
+                               adaptation=base.adaptation, protection=base.protection) == base
+    move = base.adaptation.elevator_move_deg
+    assert dataclasses.replace(ins.adaptation, elevator_boost=False,
+                               elevator_move_deg=move) == base.adaptation
+    assert dataclasses.replace(ins.protection, fuel_margin_deg=1.0) == base.protection
     # its first vertical-velocity gain is one the 50 Hz flight computer's RK4 integrates
     assert -min(e.real for e in RobustController(ins).eigenvalues()) <= 80.0
 

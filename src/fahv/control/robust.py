@@ -62,14 +62,14 @@ KF_NAMES = ("y", "gamma", "theta", "d", "g", "b")
 STATE_NAMES = ("h_hat", "gamma_hat", "alpha_hat", "b_hat", "g_hat", "c_hat", "q_hat", "delta_e_m",
                "V_hat", "phi_m", "notch_x", "notch_xdot", "h_g", "hdot_g", "V_g", "Vdot_g", "gamma_fb_c",
                "gammadot_fb_c", "alpha_c", "alphadot_c", "q_c", "qdot_c", "xi_h", "xi_gamma",
-               "xi_alpha", "xi_q", "xi_V", "innovation_mean", "c_q_hat",
+               "xi_alpha", "xi_q", "xi_V", "innovation_mean", "c_q_hat", "delta_e_avg",
                *(f"P_{a}_{b}" for i, a in enumerate(KF_NAMES) for b in KF_NAMES[i:]))
 (C_H_HAT, C_GAMMA_HAT, C_ALPHA_HAT, C_B_HAT, C_G_HAT, C_C_HAT, C_Q_HAT, C_DE_M, C_V_HAT, C_PHI_M,
  C_NX, C_NXDOT, C_HG, C_HDOT_G, C_VG, C_VDOT_G, C_GAMMA_C, C_GAMMADOT_C, C_ALPHA_C, C_ALPHADOT_C,
  C_Q_C, C_QDOT_C, C_XI_H, C_XI_GAMMA, C_XI_ALPHA, C_XI_Q, C_XI_V, C_INNOVATION,
- C_CQ_HAT) = range(29)
+ C_CQ_HAT, C_DE_AVG) = range(30)
 #: The observer covariance (packed upper triangle, :mod:`fahv.control.robust_kernels`).
-C_P = 29
+C_P = 30
 C_THETA = C_P + N_KF_PACKED
 #: Covariance entries of the lift residual and the lift-slope error (robust-term bounds).
 I_P_DD = C_P + packed_index(KF_D, KF_D)
@@ -106,7 +106,7 @@ PARAMETER_NAMES = (
     "consistency_time", "consistency_chi2", "kf_q_d_inflation", "inflation_max",
     "q_boost", "boost_time", "de_rate_max", "trim_on", "trim_margin", "gov_trim", "cq_max", "de_trim0", "de_scale",
     "r_hdot_inv", "moment_ff", "fuel_trim_on", "fuel_trim_margin", "e_h_large", "k_h_large",
-    "gov_brake",
+    "gov_brake", "cq_boost", "de_avg_time", "de_move",
 )
 (P_QUASI_STATIC, P_PASSES, P_METHOD,
  P_K_H, P_K_GAMMA, P_K_ALPHA, P_K_Q, P_K_V, P_KAPPA, P_EB_V, P_EB_GAMMA, P_EB_ALPHA, P_EB_Q,
@@ -127,8 +127,8 @@ PARAMETER_NAMES = (
  P_CONSISTENCY_TIME, P_CONSISTENCY_CHI2, P_KF_Q_D_INFLATION, P_INFLATION_MAX,
  P_Q_BOOST, P_BOOST_TIME, P_DE_RATE_MAX, P_TRIM_ON, P_TRIM_MARGIN, P_GOV_TRIM, P_CQ_MAX, P_DE_TRIM0,
  P_DE_SCALE, P_R_HDOT_INV, P_MOMENT_FF, P_FUEL_TRIM_ON, P_FUEL_TRIM_MARGIN,
- P_E_H_LARGE, P_K_H_LARGE, P_GOV_BRAKE) = range(99)
-N_PARAMETERS = 99
+ P_E_H_LARGE, P_K_H_LARGE, P_GOV_BRAKE, P_CQ_BOOST, P_DE_AVG_TIME, P_DE_MOVE) = range(102)
+N_PARAMETERS = 102
 assert len(PARAMETER_NAMES) == N_PARAMETERS and len(STATE_NAMES) == C_THETA
 
 #: Scratch layout: the covariance and a product (6 x 6 each), premises x2 (2), x3 (3), the
@@ -465,14 +465,28 @@ def _pitch_predictor(xc, q_f, F_hat_q, g_q, de_s, l_q, pc, dxc):
 
 
 @njit(cache=True, error_model="numpy")
-def _adaptation(xc, work, pc, e_pred_V, beta_V, e_pred_q, beta_q, lift_drive, phi_s, g_V, g_q,
-                M2, M3, dxc):
+def _effectiveness_gain(xc, pc, beta_q, boost, dxc):
+    """Learning gain of the elevator effectiveness c_q (R12c) from the moment residual's
+    ``beta_q`` of (R12a)-(R12b): without the boost unless ``elevator_boost`` (c_q is a gain of
+    the rate-limited pitch loop), and in proportion to how far the servo model's elevator has
+    moved from its recent average (c_q is observable only from a change of deflection: held at
+    one, it trades with the moment residual and drifts). Writes the average's derivative."""
+    dxc[C_DE_AVG] = (xc[C_DE_M] - xc[C_DE_AVG]) / pc[P_DE_AVG_TIME]
+    beta_c = beta_q if pc[P_CQ_BOOST] > 0.5 else beta_q / (boost * boost)
+    if pc[P_DE_MOVE] > 0.0:
+        beta_c *= min(1.0, abs(xc[C_DE_M] - xc[C_DE_AVG]) / pc[P_DE_MOVE])
+    return beta_c
+
+
+@njit(cache=True, error_model="numpy")
+def _adaptation(xc, work, pc, e_pred_V, beta_V, e_pred_q, beta_q, beta_c, lift_drive, phi_s,
+                g_V, g_q, M2, M3, dxc):
     """Adaptive laws (R7)-(R8): theta_V and the thrust-effectiveness error c_hat on the velocity
     prediction error (R13) (one normalized regressor [phi_V, phi_s]), theta_gamma (the lift
     residual) on the observer's innovations times its gains (``lift_drive``), theta_q (the moment
     residual) on the pitch-rate prediction error (R12); ``beta_V``, ``beta_q`` the gains
-    scheduled by (R12a). Prediction errors measure the model's error, not a loop's lag behind a
-    fast command."""
+    scheduled by (R12a), (R12b), ``beta_c`` the elevator effectiveness's (R12c). Prediction
+    errors measure the model's error, not a loop's lag behind a fast command."""
     o = C_THETA
     w = W_PHI
     eV = dead_zone(e_pred_V, pc[P_DZ_V])
@@ -489,7 +503,7 @@ def _adaptation(xc, work, pc, e_pred_V, beta_V, e_pred_q, beta_q, lift_drive, ph
     x = (xc[C_DE_M] - pc[P_DE_TRIM0]) / pc[P_DE_SCALE] if pc[P_CQ_MAX] > 0.0 else 0.0
     n = projected_law(xc[o + 2 * M2:o + 2 * M2 + M3], work[w + 2 * M2:w + 2 * M2 + M3], eq,
                       beta_q, pc[P_SIGMA_Q], pc[P_BOUND_Q], x * x, dxc[o + 2 * M2:o + 2 * M2 + M3])
-    dcq = beta_q * eq * x / (g_q * pc[P_DE_SCALE] * n) if pc[P_CQ_MAX] > 0.0 else 0.0
+    dcq = beta_c * eq * x / (g_q * pc[P_DE_SCALE] * n) if pc[P_CQ_MAX] > 0.0 else 0.0
     dxc[C_CQ_HAT] = _project(xc[C_CQ_HAT], pc[P_CQ_MAX], dcq - pc[P_SIGMA_Q] * xc[C_CQ_HAT])
 
 
@@ -553,9 +567,10 @@ def robust_step(t, xc, y, r, pc, data, work, u, dxc, diag):
     # the laws' model at the servo model's elevator: the first fixed-point pass and (R4b)
     model = lift_and_moment_model(qS, V, alpha_hat, gamma_hat, xc[C_PHI_M], xc[C_DE_M], G,
                                   G_lift, sig, d_hat, xc[C_G_HAT], pc, p_nom)
+    boost = engagement_boost(t, pc[P_Q_BOOST], pc[P_BOOST_TIME])                         # (R12b)
     l_q, beta_q = predictor_gains(xc[I_P_DD], pc[P_ALPHA_SD_REF], pc[P_L_Q], pc[P_BETA_Q],
-                                  pc[P_Q_ENGAGE],                                        # (R12a)
-                                  engagement_boost(t, pc[P_Q_BOOST], pc[P_BOOST_TIME]))  # (R12b)
+                                  pc[P_Q_ENGAGE], boost)                                 # (R12a)
+    beta_c = _effectiveness_gain(xc, pc, beta_q, boost, dxc)                             # (R12c)
     # the predictor's injection: the moment the model does not explain yet (R12d)
     w_q = l_q * ((q_f - xc[C_B_HAT]) - xc[C_Q_HAT]) if pc[P_MOMENT_FF] > 0.5 else 0.0
     alpha_lo, alpha_hi, hddot_lo, hddot_hi = _trim_range(qS, V, xc, pc, p_nom, model, y_q + w_q,
@@ -581,8 +596,8 @@ def robust_step(t, xc, y, r, pc, data, work, u, dxc, diag):
         pc[P_TAU_PHI])                                                                   # (R13)
     e_pred_q = _pitch_predictor(xc, q_f, o[O_F_HAT_Q], g_q, clip(o[O_DE_0], pc[P_DE_MIN],
                                                                    pc[P_DE_MAX]), l_q, pc, dxc)
-    _adaptation(xc, work, pc, V - xc[C_V_HAT], beta_V, e_pred_q, beta_q, lift_drive, phi_s, g_V,
-                g_q_nom, M2, M3, dxc)
+    _adaptation(xc, work, pc, V - xc[C_V_HAT], beta_V, e_pred_q, beta_q, beta_c, lift_drive,
+                phi_s, g_V, g_q_nom, M2, M3, dxc)
     if diag.shape[0] > 0:
         _write_diag(diag, xc, y[S_H] - xc[C_H_HAT], q_f, h_g, act_h, act_V, o, d_hat, G, g_q, g_V,
                     M2, M3)
@@ -702,6 +717,8 @@ class RobustController(ControllerBlock):
             "moment_ff": float(ob.moment_feedforward),
             "fuel_trim_on": float(pr.fuel_protection),
             "fuel_trim_margin": rad(pr.fuel_margin_deg),
+            "cq_boost": float(a.elevator_boost),
+            "de_avg_time": a.elevator_average_time, "de_move": rad(a.elevator_move_deg),
         }
         assert set(values) == set(PARAMETER_NAMES)
         return np.array([values[n] for n in PARAMETER_NAMES], dtype=float)
@@ -748,6 +765,7 @@ class RobustController(ControllerBlock):
         xc[C_V_HAT] = y0[S_V]
         xc[C_PHI_M] = u0[0]
         xc[C_DE_M] = u0[1]
+        xc[C_DE_AVG] = u0[1]
         n_work = self.work_size(fz)
         init_command_filters(xc, y0, r0, pc, data, np.zeros(n_work))
         self.theta_sizes = (M2, M2, M3)

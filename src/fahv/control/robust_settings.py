@@ -179,10 +179,14 @@ class RobustAdaptation:
     elevator_effectiveness: bool = True  # also adapt c_q in g_q (1 + c_q) (R12c)
     bound_elevator: float = 0.35  # |c_q|: the 30 % of CM_de + k_ec CM_dc and a margin
     elevator_scale_deg: float = 10.0  # deg; regressor (delta_e - delta_e_0)/scale of c_q
+    elevator_boost: bool = False  # c_q learns with the (R12b) boost too: off, a pitch-loop gain
+    elevator_average_time: float = 5.0  # s; the deflection's recent average, for the gate below
+    elevator_move_deg: float = 1.0  # deg from that average for full c_q learning; 0: always
 
     def __post_init__(self) -> None:
         _check_fields("adaptation", self, nonnegative=("beta_V", "beta_q", "sigma_V", "sigma_gamma",
-                                                        "sigma_q", "dead_zone_V", "dead_zone_q"))
+                                                        "sigma_q", "dead_zone_V", "dead_zone_q",
+                                                        "elevator_move_deg"))
 
 
 @dataclass(frozen=True)
@@ -254,7 +258,7 @@ class Protection:
     trim_protection: bool = True      # alpha_c within the range the elevator can trim (R4b)
     trim_margin_deg: float = 3.0      # deg of elevator kept from the limits for the pitch loop
     fuel_protection: bool = True      # thrust cut when the law asks for more elevator (R4c)
-    fuel_margin_deg: float = 0.0      # deg of elevator kept from the limits by (R4c)
+    fuel_margin_deg: float = 1.0      # deg of elevator kept from the limits by (R4c)
 
     def __post_init__(self) -> None:
         _check_fields("protection", self, free=("alpha_min_deg",),
