@@ -375,6 +375,12 @@ def test_innovation_test_keeps_a_drifting_observer(walk, priors):
         assert drift > 5.0 and alpha_error > 0.5, (drift, alpha_error)
 
 
+#: the elevator effectiveness (R12c) learnt as before the start-up boost was taken off it and
+#: the move gate added (``robust-ins``' learning): the design earlier changes were made with
+OLD_EFFECTIVENESS_LEARNING = {"adaptation__elevator_boost": True,
+                              "adaptation__elevator_move_deg": 0.0}
+
+
 def _draw(seed: int, index: int, settings, duration: float, profile: str = "ideal"):
     """Draw ``index`` of a random30 study with ``seed``, flown as the study flies it (its truth
     and its noise), for ``duration`` s."""
@@ -399,8 +405,7 @@ def test_large_error_taper_stops_the_relay_oscillation(taper):
     settles without the taper too; the taper is what holds a larger swing."""
     import dataclasses
 
-    s = load_robust("robust").replace(adaptation__elevator_boost=True,
-                                      adaptation__elevator_move_deg=0.0)
+    s = load_robust("robust").replace(**OLD_EFFECTIVENESS_LEARNING)
     if not taper:
         s = dataclasses.replace(s, gains=dataclasses.replace(s.gains, altitude_error_large=0.0))
     r = _draw(2, 315, s, 60.0, "realistic")
@@ -430,7 +435,7 @@ def test_braking_curve_stops_a_long_catch_up(braking, profile):
     else:
         assert ahead > 200.0, ahead
     if not braking and profile == "ideal":
-        old = s.replace(adaptation__elevator_boost=True, adaptation__elevator_move_deg=0.0)
+        old = s.replace(**OLD_EFFECTIVENESS_LEARNING)
         r = _draw(1, 205, old, 300.0, profile)
         ahead = (np.asarray(r["h_g"]) - np.asarray(r["h_d"])).max()
         assert not r.completed and r["t"][-1] > 150.0, r.status
@@ -496,37 +501,32 @@ def test_fuel_cut_starts_before_the_elevator_limit(margin):
         assert not r.completed and r["t"][-1] < 2.0, r.status
 
 
+#: weak-elevator draws for (R12c): seed, index, profile, settings changed, lost before (s)
+WEAK_ELEVATOR_DRAWS = {
+    "shipped, seed 1 draw 47": (1, 47, "realistic", {}, 4.0),
+    "boosted without (R4c), seed 2 draw 84": (
+        2, 84, "ideal", {**OLD_EFFECTIVENESS_LEARNING, "protection__fuel_protection": False}, 2.0),
+}
+
+
 @pytest.mark.parametrize("adapt", [True, False])
-def test_elevator_effectiveness_keeps_a_weak_elevator(adapt):
-    """(R12c) in the loop, as shipped: random30 seed 1 draw 47, realistic loop (truth trim
-    17.2 deg of the 20). With c_q the estimate ends weaker than nominal and the run goes on;
-    with the moment residual alone following the weaker elevator, alpha leaves the envelope
-    at about 2.5 s (the fuel protection (R4c) on in both)."""
-    s = load_robust("robust").replace(adaptation__elevator_effectiveness=adapt)
-    r = _draw(1, 47, s, 12.0, "realistic")
+@pytest.mark.parametrize("case", list(WEAK_ELEVATOR_DRAWS))
+def test_elevator_effectiveness_keeps_a_weak_elevator(case, adapt):
+    """(R12c) in the loop. As shipped: random30 seed 1 draw 47, realistic loop (truth trim
+    17.2 deg of the 20); with c_q the estimate ends weaker than nominal and the run goes on, with
+    the moment residual alone following the weaker elevator alpha leaves the envelope at about
+    2.5 s (the fuel protection (R4c) on in both). Learnt with the boost (R12b), as in
+    `robust-ins`: seed 2 draw 84 (ideal loop; CM_de -22 %, trim 17.1 deg) is lost at about 1.2 s
+    without c_q and kept with it, flown without the fuel protection (R4c), which keeps this draw
+    by itself: the case isolates (R12c)."""
+    seed, index, profile, changes, lost_by = WEAK_ELEVATOR_DRAWS[case]
+    s = load_robust("robust").replace(adaptation__elevator_effectiveness=adapt, **changes)
+    r = _draw(seed, index, s, 12.0, profile)
     if adapt:
         assert r.completed, r.message
         assert r["c_q_hat"][-1] < -0.1
     else:
-        assert not r.completed and r["t"][-1] < 4.0, r.message
-
-
-@pytest.mark.parametrize("adapt", [True, False])
-def test_boosted_elevator_effectiveness_keeps_a_weak_elevator_alone(adapt):
-    """(R12c) learnt with the boost (R12b), as in `robust-ins`: random30 seed 2 draw 84 (ideal
-    loop; CM_de -22 %, trim 17.1 deg of the 20) is lost at about 1.2 s when the moment residual
-    alone must follow the weaker elevator; with c_q the estimate is weaker than nominal and the
-    run goes on. Flown without the fuel protection (R4c), which keeps this draw by itself: the
-    test isolates (R12c)."""
-    s = load_robust("robust").replace(adaptation__elevator_effectiveness=adapt,
-                                      adaptation__elevator_boost=True,
-                                      protection__fuel_protection=False)
-    r = _draw(2, 84, s, 12.0)
-    if adapt:
-        assert r.completed, r.message
-        assert r["c_q_hat"][-1] < -0.1
-    else:
-        assert not r.completed and r["t"][-1] < 2.0, r.message
+        assert not r.completed and r["t"][-1] < lost_by, r.message
 
 
 @pytest.mark.parametrize("bound", [True, False])
