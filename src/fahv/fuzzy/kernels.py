@@ -66,7 +66,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 from numba.extending import overload
 
 __all__ = [
@@ -109,7 +109,9 @@ _FAST_MIN = 2.0 ** -500
 # right-hand side). Each call of a compiled function costs a pair of atomic reference-count
 # operations per array argument, which would dominate the cost of a call here: the small and
 # hot helpers are therefore inlined (``_inline``) into a few stage functions (sort, firing,
-# reduction), and only the stages and the rarer paths are real calls.
+# reduction), and only the stages and the rarer paths are real calls. Inlining a stage as well
+# would save a call per evaluation but compile it again inside every kernel and controller, for
+# every argument type (20-60 s each on a cold cache; benchmarks/bench_compile.py).
 _helper = njit(cache=True, error_model="numpy")
 _inline = njit(cache=True, error_model="numpy", inline="always")
 
@@ -220,6 +222,20 @@ def _rows_impl(work, W):
                              "15 max(M + 1, p nmax) float64 words")
         return work[:N_WORK_ROWS * W].reshape(N_WORK_ROWS, W)
     return rows_flat
+
+
+def _scratch(work, kinds, rules):
+    """The caller's scratch, or a new one when there is none (compiled code only)."""
+    raise NotImplementedError("_scratch is only available inside compiled code")
+
+
+@overload(_scratch, inline="always")
+def _scratch_impl(work, kinds, rules):
+    """Chosen by type, so that a public kernel inlines its body once: a branch on ``work is
+    None`` is not removed for an array ``work``, and both of its arms would be compiled."""
+    if work is None or isinstance(work, (types.NoneType, types.Omitted)):
+        return lambda work, kinds, rules: np.empty(it2_work_size(kinds, rules))
+    return lambda work, kinds, rules: work
 
 
 # --------------------------------------------------------------------------------------------
@@ -482,7 +498,7 @@ def _grid_products(kinds, rules, w, fl, fh, iw, io):
             return True
 
 
-@_inline
+@_helper
 def _firing_scaled_into(xv, xo, kinds, mf, rules, w, fl, fh, iw, io):
     """Firing interval divided by the largest upper firing, in rule order, in rows fl, fh.
 
@@ -635,7 +651,7 @@ def _needs_sort(method):
         or method == METHOD_EIASC
 
 
-@_inline
+@_helper
 def _order_for(theta, method, w, ts, iw, order, ws, io):
     """Sorted ``theta`` for the exact methods; the identity for the approximations.
 
@@ -1361,7 +1377,7 @@ def _reduce_prepared(M, w, ts, ls, us, sfx, iw, order, method, degenerate, phi, 
     return y, yl, yr, kl, kr
 
 
-@_inline
+@_helper
 def _reduce(M, w, fl, fh, ts, ls, us, sfx, iw, order, method, phi, po, te):
     """Type reduction of firing in rule order, ``theta`` ordered (and scaled by 2^-te) for it."""
     if method == METHOD_EXACT and w[ts, 0] < w[ts, M - 1]:
@@ -1505,10 +1521,8 @@ def it2_full(x, kinds, mf, rules, theta, method, phi_out, work=None):
     -------
     (y, y_l, y_r, k_l, k_r) : (float, float, float, int, int)
     """
-    if work is None:
-        w = np.empty(it2_work_size(kinds, rules))
-        return _it2_into(x, kinds, mf, rules, theta, method, phi_out, w)
-    return _it2_into(x, kinds, mf, rules, theta, method, phi_out, work)
+    w = _scratch(work, kinds, rules)
+    return _it2_into(x, kinds, mf, rules, theta, method, phi_out, w)
 
 
 @njit(cache=True, error_model="numpy")
@@ -1545,10 +1559,8 @@ def it2_output(x, kinds, mf, rules, theta, method, phi_out, work=None):
     y : float
         ``theta^T phi`` = (y_l + y_r)/2, equation (17).
     """
-    if work is None:
-        w = np.empty(it2_work_size(kinds, rules))
-        return _it2_into(x, kinds, mf, rules, theta, method, phi_out, w)[0]
-    return _it2_into(x, kinds, mf, rules, theta, method, phi_out, work)[0]
+    w = _scratch(work, kinds, rules)
+    return _it2_into(x, kinds, mf, rules, theta, method, phi_out, w)[0]
 
 
 @njit(cache=True, error_model="numpy", inline="always")
