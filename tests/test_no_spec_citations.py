@@ -1,4 +1,5 @@
-"""The package, its data files and its docs cite no document named "SPEC" that users do not have."""
+"""The package, its data files, its docs, the README, the examples and the benchmarks cite no
+document named "SPEC" that users do not have."""
 
 from __future__ import annotations
 
@@ -8,12 +9,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "src" / "fahv"
 DOCS = ROOT / "docs"
+USER_FACING = (PACKAGE, DOCS, ROOT / "examples", ROOT / "benchmarks")
 
 _SUFFIXES = {".py", ".toml", ".md", ".json", ".csv", ".txt", ".rst"}
 
 
 def _files():
-    for base in (PACKAGE, DOCS):
+    yield ROOT / "README.md"
+    for base in USER_FACING:
         for path in sorted(base.rglob("*")):
             if (path.is_file() and path.suffix in _SUFFIXES and "__pycache__" not in path.parts
                     and "_build" not in path.parts):
@@ -27,6 +30,7 @@ def test_the_file_walk_covers_sources_data_and_docs():
     assert "docs/simulation.md" in names
     assert "src/fahv/fuzzy/kernels.py" in names
     assert "docs/fuzzy.md" in names
+    assert {"README.md", "benchmarks/README.md", "examples/robust_study.py"} <= names
 
 
 def test_no_file_cites_spec():
