@@ -471,8 +471,9 @@ def test_elevator_effectiveness_does_not_drift_while_held(gated):
     Learning at any deflection, c_q and the moment residual explain the same moment and c_q
     drifts past the nominal (above 0 at 200 s, against the truth's -0.24), and the vehicle is
     lost at 214 s. Gated, c_q stays within 0.15 of the truth and the run goes on."""
-    move = load_robust("robust").adaptation.elevator_move_deg if gated else 0.0
-    s = load_robust("robust").replace(adaptation__elevator_move_deg=move)
+    base = load_robust("robust")
+    s = base.replace(adaptation__elevator_move_deg=base.adaptation.elevator_move_deg if gated
+                     else 0.0)
     r = _draw(1, 205, s, 230.0)
     t, c_q = np.asarray(r["t"]), np.asarray(r["c_q_hat"])
     assert np.interp(140.0, t, c_q) < -0.3
