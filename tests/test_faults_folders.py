@@ -132,6 +132,31 @@ def test_part_leftovers_are_swept(tmp_path):
     assert not any(p.exists() for p in left) and keep.read_text() == "mine"
 
 
+@pytest.mark.parametrize("checker", ["folder", "file"])
+def test_a_probe_swept_by_the_folder_lock_holder_is_no_write_error(tmp_path, monkeypatch,
+                                                                    checker):
+    # A second study checks a shared folder before it asks for the lock; the study that holds
+    # the lock sweeps stale temporaries, the checker's probe among them (a CI failure).
+    import fahv.cli as cli
+    import fahv.sim.results as results
+    from fahv.sim.results import sweep_partial
+
+    real = os.close
+
+    def close_then_sweep(fd):
+        real(fd)
+        sweep_partial(tmp_path)
+
+    monkeypatch.setattr(os, "close", close_then_sweep)
+    if checker == "folder":
+        assert results.check_output_folder(tmp_path / "shared") == tmp_path / "shared"
+        assert (tmp_path / "shared").is_dir()
+    else:
+        cli._check_file_target(tmp_path / "summary.json", "--json")
+    monkeypatch.setattr(os, "close", real)
+    assert not list(tmp_path.rglob(".fahv-probe.*"))
+
+
 def test_a_study_is_refused_in_a_folder_of_another_command(tmp_path):
     from fahv.sim.results import write_manifest
 

@@ -143,7 +143,8 @@ def _check_file_target(path: Path, option: str) -> None:
     try:
         fd, probe = tempfile.mkstemp(prefix=".fahv-probe.", suffix=".part", dir=parent)
         os.close(fd)
-        os.unlink(probe)
+        with contextlib.suppress(FileNotFoundError):  # swept by a study writing that folder
+            os.unlink(probe)
     except OSError as exc:
         raise ConfigError(f"cannot write {path}: {exc.strerror or exc}") from None
 

@@ -521,7 +521,9 @@ def check_output_folder(folder: str | Path, *, what: str = "output folder") -> P
             os.fsync(fd)
         finally:
             os.close(fd)
-            os.unlink(probe)
+            # the lock holder of a shared folder may sweep the probe as a stale temporary
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(probe)
     except OSError as exc:
         for m in missing:
             with contextlib.suppress(OSError):
