@@ -107,6 +107,29 @@ def test_robust_uses_its_observer(checks):
     assert "robust" in text and "n/a" in text
 
 
+def test_robust_checks_its_exact_altitude_observer_too(checks):
+    """(R3c): the observer flown with an exact altitude sensor is checked beside the noisy one.
+    Its slowest observable mode is the gyro bias's, as for the noisy design, so the two rates
+    nearly agree, and the 4 x lower design noise does not make it slower. ``robust-ins`` has
+    no such design."""
+    from fahv.design_check import robust_observer_rates
+    from fahv.control.robust_settings import load_robust
+
+    chk = checks["robust"]
+    cond = {c.name: c for c in chk.conditions}
+    exact = cond["(a, b) exact-altitude observer (R3c)"]
+    noisy = cond["(a, b) robust observer"].value
+    assert exact.holds and noisy <= exact.value < 1.01 * noisy
+    s = load_robust("robust")
+    by_hand = s.replace(observer__altitude_noise=s.exact_altitude.altitude_noise,
+                        observer__initial_altitude=s.exact_altitude.initial_altitude,
+                        observer__initial_lift_slope=s.exact_altitude.initial_lift_slope)
+    g_lo, g_hi = chk.g_gamma["manoeuvre"]
+    assert exact.value == pytest.approx(robust_observer_rates(by_hand, g_lo, g_hi)["slowest"],
+                                        rel=1e-12)
+    assert not any("R3c" in c.name for c in checks["robust-ins"].conditions)
+
+
 def test_robust_ins_checks_the_observer_with_hdot(checks):
     chk = checks["robust-ins"]
     assert "hdot" in chk.observer and "hdot" not in checks["robust"].observer

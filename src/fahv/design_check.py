@@ -443,6 +443,15 @@ def robust_observer_rates(settings, g_lo: float, g_hi: float, V: float = 7846.4)
     return {"slowest": min(c[2] for c in cases), "cases": cases}
 
 
+def _exact_altitude_rate(settings, g_lo: float, g_hi: float) -> float | None:
+    """The slowest decay of the exact-altitude observer (R3c), or None when the preset has none."""
+    ex = getattr(settings, "exact_altitude", None)
+    if ex is None or not ex.enabled:
+        return None
+    exact = dataclasses.replace(settings, observer=ex.observer_for(settings.observer))
+    return robust_observer_rates(exact, g_lo, g_hi)["slowest"]
+
+
 def check_design(controller: str = "default", *, vehicle=None, envelope=None, scenarios=None,
                  n_truths: int = 60, seed: int = 0) -> DesignCheck:
     """Check a preset against Theorem 1 (module docstring).
@@ -519,6 +528,12 @@ def check_design(controller: str = "default", *, vehicle=None, envelope=None, sc
         rate = view["observer_rate"]
         conditions.insert(0, Condition("(a, b) robust observer", "slowest decay rate > 0", rate,
                                        rate > 0.0))
+        exact = _exact_altitude_rate(settings, g_lo, g_hi)
+        if exact is not None:
+            conditions.insert(1, Condition("(a, b) exact-altitude observer (R3c)",
+                                           "slowest decay rate > 0", exact, exact > 0.0))
+            notes.append(f"exact-altitude observer (R3c), flown when the altitude sensor is "
+                         f"exact: slowest observable decay {exact:.3g} 1/s")
     elif eps is None:
         notes.append("no eps1 satisfies (a) and (b): g_max/(2 (k_o - 1)) >= 2 g_min/g_max")
     if any(b == 0.0 for b in view["beta"].values()):

@@ -306,7 +306,7 @@ def test_library_no_vehicle_lost(name, case, prof, preset):
     ("robust-ins", "ideal", 0.95), ("robust-ins", "realistic", 0.90)])
 def test_monte_carlo_targets(prof, target, preset):
     """random30, 1000 draws, seed 1: no vehicle lost and the issue's success rate (docs/robust.md,
-    sections 3 and 4: `robust` 0 lost, 95.7 % ideal; `robust-ins` 0 lost, 99.0 % and 97.0 %)."""
+    sections 3 and 4: `robust` 0 lost, 97.2 % ideal; `robust-ins` 0 lost, 99.0 % and 97.0 %)."""
     from fahv.sim.montecarlo import run_monte_carlo
 
     res = run_monte_carlo(1000, seed=1, controller=preset, profile=prof, progress=False)
@@ -354,10 +354,12 @@ def test_innovation_test_keeps_a_drifting_observer(walk, priors):
     altitude estimate leaves the measurement, alpha_hat follows; the design before (R4b), (R6a),
     (R12c) lost the vehicle at about 23 s); with the test the lift walk opens and the estimates
     stay with the truth. With the shipped priors the slope state takes the error and the
-    observer does not drift, test or not."""
+    observer does not drift, test or not. Flown with the observer table's altitude filter (the
+    exact-altitude design (R3c) off), the design the drift was found with: with (R3c) this ideal
+    draw does not drift even without the test."""
     import dataclasses
 
-    s = load_robust("robust")
+    s = load_robust("robust").replace(exact_altitude__enabled=False)
     ob = s.observer
     if priors != "shipped":
         ob = dataclasses.replace(ob, **NARROW_SLOPE_PRIOR)
@@ -470,8 +472,10 @@ def test_elevator_effectiveness_does_not_drift_while_held(gated):
     is held at 16-17 deg through a governed climb of 200 s; c_q is at its bound -0.35 at 140 s.
     Learning at any deflection, c_q and the moment residual explain the same moment and c_q
     drifts past the nominal (above 0 at 200 s, against the truth's -0.24), and the vehicle is
-    lost at 214 s. Gated, c_q stays within 0.15 of the truth and the run goes on."""
-    base = load_robust("robust")
+    lost at 214 s. Gated, c_q stays within 0.15 of the truth and the run goes on. Flown with the
+    observer table's altitude filter (R3c off), the design the loss was found with: with (R3c)
+    the ungated run completes too."""
+    base = load_robust("robust").replace(exact_altitude__enabled=False)
     s = base.replace(adaptation__elevator_move_deg=base.adaptation.elevator_move_deg if gated
                      else 0.0)
     r = _draw(1, 205, s, 230.0)
@@ -654,8 +658,9 @@ def test_altitude_oracle_meets_the_bound_in_the_ideal_loop():
     assert s["peak_e_h"] < 2.0 and s["peak_e_V"] < 2.0, s
 
 
-def test_ins_preset_differs_in_twelve_keys():
+def test_ins_preset_differs_in_thirteen_keys():
     """``robust-ins`` is ``robust`` with the inertial vertical velocity in its observer (R2b),
+    without the exact-altitude design (R3c),
     the moment feedforward (R12d), a faster lift walk, the wider lift and lift-slope priors its
     studies were made with, the two outer-loop gains that measured gamma allows, the
     governor's PD catch-up without the braking curve (R6b), and the elevator effectiveness
@@ -682,9 +687,12 @@ def test_ins_preset_differs_in_twelve_keys():
     assert not base.adaptation.elevator_boost and ins.adaptation.elevator_boost
     assert base.adaptation.elevator_move_deg > 0.0 and ins.adaptation.elevator_move_deg == 0.0
     assert (base.protection.fuel_margin_deg, ins.protection.fuel_margin_deg) == (1.0, 0.0)
+    assert base.exact_altitude.enabled and not ins.exact_altitude.enabled
+    assert dataclasses.replace(ins.exact_altitude, enabled=True) == base.exact_altitude
     assert dataclasses.replace(ins, name=base.name, description=base.description,
                                observer=ob, gains=g, governor=base.governor,
-                               adaptation=base.adaptation, protection=base.protection) == base
+                               adaptation=base.adaptation, protection=base.protection,
+                               exact_altitude=base.exact_altitude) == base
     move = base.adaptation.elevator_move_deg
     assert dataclasses.replace(ins.adaptation, elevator_boost=False,
                                elevator_move_deg=move) == base.adaptation
@@ -833,3 +841,75 @@ def test_thrust_moment_is_what_loses_the_unprotected_start():
     start = math.degrees(x0[3])
     assert held.min() < start - 0.5, held          # turned back
     assert flown[-1] > start + 4.0, flown          # ran away, as the run did
+
+
+# ---------------------------------------------------------------------------------------------
+# the exact-altitude design (R3c)
+
+
+def test_exact_altitude_design_only_for_an_exact_altitude_sensor():
+    """The block takes the exact-altitude observer for a sensor specified without noise and
+    quantisation, and is itself for any other (the realistic rows keep every bit)."""
+    from fahv.sim.profiles import profile_preset
+
+    block = block_preset("robust")
+    ex = block.settings.exact_altitude
+    ideal, realistic = profile_preset("ideal"), profile_preset("realistic")
+    exact = block.for_profile(ideal)
+    ob = exact.settings.observer
+    assert exact is not block and exact.exact_altitude_design
+    assert (ob.altitude_noise, ob.initial_altitude, ob.initial_lift_slope) == (
+        ex.altitude_noise, ex.initial_altitude, ex.initial_lift_slope)
+    assert dataclasses_equal_but(ob, block.settings.observer,
+                                 ("altitude_noise", "initial_altitude", "initial_lift_slope"))
+    assert exact.for_profile(ideal) is exact
+    assert "exact-altitude design (R3c)" in exact.describe()["altitude_filter"]
+    assert block.describe()["altitude_filter"] == "observer table"
+    # the first innovation gain of the noisy design is kept
+    assert exact.eigenvalues()[-1] == pytest.approx(block.eigenvalues()[-1], rel=1e-12)
+    assert block.for_profile(realistic) is block
+    for change in ({"h": {"sigma": 0.1}}, {"h": {"quantum": 0.5}}):
+        assert block.for_profile(ideal.with_overrides({"sensors": change})) is block, change
+    exact_h = realistic.with_overrides({"sensors": {"h": {"sigma": 0.0}}})
+    assert block.for_profile(exact_h).exact_altitude_design
+    off = RobustController(block.settings.replace(exact_altitude__enabled=False))
+    assert off.for_profile(ideal) is off
+    ins = block_preset("robust-ins")
+    assert ins.for_profile(ideal) is ins
+
+
+def dataclasses_equal_but(a, b, names) -> bool:
+    import dataclasses
+
+    return dataclasses.replace(a, **{n: getattr(b, n) for n in names}) == b
+
+
+def test_exact_altitude_design_in_the_loop():
+    """Through ``simulate``: the ideal loop runs the exact-altitude observer (its run record says
+    so) and differs from the observer table's; the realistic loop is bit-identical with the
+    design on and off."""
+    sc = paper_scenario(duration=3.0, settle_time=1.5, uncertainty="minus30")
+    on = load_robust("robust")
+    off = on.replace(exact_altitude__enabled=False)
+    runs = {(p, k): simulate(controller=RobustController(s), scenario=sc, profile=p)
+            for p in ("ideal", "realistic") for k, s in (("on", on), ("off", off))}
+    assert np.array_equal(runs["realistic", "on"]["h"], runs["realistic", "off"]["h"])
+    assert not np.array_equal(runs["ideal", "on"]["h"], runs["ideal", "off"]["h"])
+    from fahv.sim.results import run_config
+
+    cfg = run_config(prepare(None, RobustController(on), sc, profile="ideal"))
+    assert cfg["controller"]["altitude_filter"] == "exact-altitude design (R3c)"
+    assert cfg["controller"]["observer"]["altitude_noise"] == on.exact_altitude.altitude_noise
+    # the exact design learns the minus30 lift deficit of the start faster
+    e = {k: runs["ideal", k].metrics["max_abs_e_h"] for k in ("on", "off")}
+    assert e["on"] < e["off"], e
+
+
+@pytest.mark.parametrize("change, key", [
+    ({"exact_altitude__altitude_noise": -0.1}, "exact_altitude.altitude_noise"),
+    ({"exact_altitude__initial_lift_slope": 0.0}, "exact_altitude.initial_lift_slope"),
+    ({"exact_altitude__initial_altitude": 0.5}, "exact_altitude.initial_altitude"),
+])
+def test_invalid_exact_altitude_design_names_the_key(change, key):
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        RobustSettings().replace(**change)

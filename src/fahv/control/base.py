@@ -115,6 +115,24 @@ class ControllerBlock:
         """
         raise NotImplementedError
 
+    def for_profile(self, profile) -> "ControllerBlock":
+        """The block as designed for a realism profile's sensor specification.
+
+        A flight computer's filters are tuned to its sensors' datasheet, not to their
+        measurements: a block whose design depends on it returns a copy for ``profile``. It still
+        sees only its measurements. The default returns the block itself.
+
+        Parameters
+        ----------
+        profile : RealismProfile
+            The run's profile, its overrides applied.
+
+        Returns
+        -------
+        ControllerBlock
+        """
+        return self
+
     def eigenvalues(self) -> list[complex]:
         """Eigenvalues (1/s) of the controller's own linear filters, for the step-size check."""
         return []

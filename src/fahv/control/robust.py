@@ -26,6 +26,7 @@ residual, learned by the observer) and theta_q.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -630,6 +631,11 @@ class RobustController(ControllerBlock):
     ----------
     settings : RobustSettings, optional
         Default: the shipped ``robust`` preset (``data/presets/robust.toml``).
+
+    Attributes
+    ----------
+    exact_altitude_design : bool
+        True for the copy :meth:`for_profile` builds with the exact-altitude observer (R3c).
     """
 
     kernel = robust_step
@@ -641,6 +647,18 @@ class RobustController(ControllerBlock):
     def __init__(self, settings: RobustSettings | None = None) -> None:
         self.settings = settings if settings is not None else load_robust("robust")
         self.name = self.settings.name
+        self.exact_altitude_design = False
+
+    def for_profile(self, profile) -> RobustController:
+        """This block, or a copy with the exact-altitude observer (R3c) when the settings enable
+        it and ``profile``'s altitude sensor has neither noise nor quantisation."""
+        s = self.settings
+        if self.exact_altitude_design or not s.exact_altitude.applies_to(profile.sensors.h):
+            return self
+        block = RobustController(dataclasses.replace(
+            s, observer=s.exact_altitude.observer_for(s.observer)))
+        block.exact_altitude_design = True
+        return block
 
     def premise_arrays(self) -> tuple:
         """Packed fuzzy premises ``(kinds2, mf2, rules2, kinds3, mf3, rules3)`` of
@@ -819,6 +837,8 @@ class RobustController(ControllerBlock):
         """The settings as plain data, marked as ours."""
         d = to_mapping(self.settings)
         d["controller"] = "robust (ours, not the paper's)"
+        d["altitude_filter"] = ("exact-altitude design (R3c)" if self.exact_altitude_design
+                                else "observer table")
         return d
 
 

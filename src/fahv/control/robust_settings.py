@@ -17,9 +17,9 @@ from pathlib import Path
 
 from fahv.config import ConfigError, TomlConfig, check_choice, check_int, check_range
 
-__all__ = ["RobustGains", "RobustObserver", "RobustAdaptation", "RobustFuzzy", "CommandFilters",
-           "Protection", "PitchNotch", "Governor", "RobustSettings", "load_robust",
-           "ROBUST_PRESETS", "VERTICAL_VELOCITY_CHECK_SPEED"]
+__all__ = ["RobustGains", "RobustObserver", "ExactAltitude", "RobustAdaptation", "RobustFuzzy",
+           "CommandFilters", "Protection", "PitchNotch", "Governor", "RobustSettings",
+           "load_robust", "ROBUST_PRESETS", "VERTICAL_VELOCITY_CHECK_SPEED"]
 
 #: Speed (ft/s) at which the first vertical-velocity gain (R3b) is checked: above the fastest
 #: manoeuvre (library 7346-9346 ft/s), as the fuzzy premises' V range.
@@ -86,7 +86,8 @@ class RobustObserver:
     gyro bias from the altitude innovation h - h_hat (h is never differentiated). Its covariance
     starts at the uncertainty of the engagement, so it is fast while it learns and settles to the
     noise-optimal bandwidth. The noise intensities are design values of a sensor set like the
-    ``realistic`` profile; the controller never reads the profile.
+    ``realistic`` profile; the controller never reads the measurements' statistics, only, for
+    :class:`ExactAltitude`, whether its altitude sensor is specified exact.
     """
 
     altitude_noise: float = 1.0       # ft per sample: GPS/INS blended altitude (design value)
@@ -151,6 +152,39 @@ class RobustObserver:
                     f"{VERTICAL_VELOCITY_CHECK_SPEED:.0f} ft/s exceeds 70 1/s (RK4 of the "
                     f"covariance at 50 Hz); allowed: ({VERTICAL_VELOCITY_CHECK_SPEED:.0f} ft/s x "
                     "initial_gamma (rad)/vertical_velocity_noise)^2/sample_time <= 70")
+
+
+@dataclass(frozen=True)
+class ExactAltitude:
+    """The altitude filter designed for an exact altitude sensor (R3c).
+
+    A Kalman filter is tuned to its sensor's specification. The ``observer`` values are designed
+    for the 1 ft class of a GPS/INS altitude. When ``enabled`` and the run's altitude sensor is
+    specified with neither noise nor quantisation (``sensors.h.sigma`` and ``quantum`` 0, as in
+    the ``ideal`` profile), these three values replace the observer's: a design noise standing
+    for the model error alone, so the lift residual is learnt faster, and a wider lift-slope
+    prior. The first innovation gain (initial_altitude / altitude_noise)^2 / sample_time stays
+    that of the noisy design. A noisy altitude keeps the ``observer`` values exactly.
+    """
+
+    enabled: bool = True
+    altitude_noise: float = 0.25      # ft per sample: the model error of an exact h, as noise
+    initial_altitude: float = 0.15    # ft: keeps the noisy design's first innovation gain, 36 1/s
+    initial_lift_slope: float = 0.5   # 1-sigma of the lift-slope error at engagement, fraction
+
+    def __post_init__(self) -> None:
+        _check_fields("exact_altitude", self)
+
+    def applies_to(self, sensor) -> bool:
+        """True when enabled and ``sensor`` (a profile's ``sensors.h``) has neither noise nor
+        quantisation."""
+        return self.enabled and sensor.sigma == 0.0 and sensor.quantum == 0.0
+
+    def observer_for(self, observer: RobustObserver) -> RobustObserver:
+        """``observer`` with the exact-altitude values (validated as every observer)."""
+        return dataclasses.replace(observer, altitude_noise=self.altitude_noise,
+                                   initial_altitude=self.initial_altitude,
+                                   initial_lift_slope=self.initial_lift_slope)
 
 
 @dataclass(frozen=True)
@@ -329,7 +363,7 @@ class RobustSettings(TomlConfig):
         Passes of the elevator and fuel laws (the thrust terms are at the fuel flow of the
         predictor, the drag at the new elevator: one pass is exact unless the quasi-static
         bending depends on the elevator).
-    gains, observer, adaptation, fuzzy, filters, protection, notch, governor
+    gains, observer, exact_altitude, adaptation, fuzzy, filters, protection, notch, governor
         See the section classes.
     """
 
@@ -339,6 +373,7 @@ class RobustSettings(TomlConfig):
     fixed_point_passes: int = 2
     gains: RobustGains = field(default_factory=RobustGains)
     observer: RobustObserver = field(default_factory=RobustObserver)
+    exact_altitude: ExactAltitude = field(default_factory=ExactAltitude)
     adaptation: RobustAdaptation = field(default_factory=RobustAdaptation)
     fuzzy: RobustFuzzy = field(default_factory=RobustFuzzy)
     filters: CommandFilters = field(default_factory=CommandFilters)
@@ -348,6 +383,12 @@ class RobustSettings(TomlConfig):
 
     def __post_init__(self) -> None:
         check_int("fixed_point_passes", self.fixed_point_passes, 1, 20)
+        try:    # the exact-altitude observer is checked when loaded, not when first flown
+            self.exact_altitude.observer_for(self.observer)
+        except ConfigError as exc:
+            raise ConfigError(f"[exact_altitude] with [observer]: {exc}".replace(
+                "'observer.initial_altitude'", "'exact_altitude.initial_altitude'").replace(
+                "'observer.altitude_noise'", "'exact_altitude.altitude_noise'")) from None
 
 
 def load_robust(spec: str | Path = "robust") -> RobustSettings:

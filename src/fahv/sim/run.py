@@ -371,6 +371,10 @@ def prepare(vehicle: VehicleParameters | str | None = None,
     block = as_controller_block(controller, theta0)
     prof = load_profile(profile if profile is not None else scenario.profile)
     prof = prof.with_overrides(scenario.profile_overrides)
+    block = block.for_profile(prof)
+    if not isinstance(block, ControllerBlock):
+        raise ConfigError(f"for_profile of the controller must return a ControllerBlock, got "
+                          f"{type(block).__name__}")
     requirements = requirements or default_requirements()
     envelope = envelope or Envelope()
     dt = scenario.dt
