@@ -444,12 +444,10 @@ def robust_observer_rates(settings, g_lo: float, g_hi: float, V: float = 7846.4)
 
 
 def _exact_altitude_rate(settings, g_lo: float, g_hi: float) -> float | None:
-    """The slowest decay of the exact-altitude observer (R3c), or None when the preset has none."""
-    ex = getattr(settings, "exact_altitude", None)
-    if ex is None or not ex.enabled:
+    """The slowest decay of the exact-altitude observer (R3c), or None when it is off."""
+    if not settings.exact_altitude.enabled:
         return None
-    exact = dataclasses.replace(settings, observer=ex.observer_for(settings.observer))
-    return robust_observer_rates(exact, g_lo, g_hi)["slowest"]
+    return robust_observer_rates(settings.exact_altitude_settings(), g_lo, g_hi)["slowest"]
 
 
 def check_design(controller: str = "default", *, vehicle=None, envelope=None, scenarios=None,

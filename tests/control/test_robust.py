@@ -860,8 +860,8 @@ def test_exact_altitude_design_only_for_an_exact_altitude_sensor():
     assert exact is not block and exact.exact_altitude_design
     assert (ob.altitude_noise, ob.initial_altitude, ob.initial_lift_slope) == (
         ex.altitude_noise, ex.initial_altitude, ex.initial_lift_slope)
-    assert dataclasses_equal_but(ob, block.settings.observer,
-                                 ("altitude_noise", "initial_altitude", "initial_lift_slope"))
+    assert _equal_but(ob, block.settings.observer,
+                      ("altitude_noise", "initial_altitude", "initial_lift_slope"))
     assert exact.for_profile(ideal) is exact
     assert "exact-altitude design (R3c)" in exact.describe()["altitude_filter"]
     assert block.describe()["altitude_filter"] == "observer table"
@@ -878,7 +878,7 @@ def test_exact_altitude_design_only_for_an_exact_altitude_sensor():
     assert ins.for_profile(ideal) is ins
 
 
-def dataclasses_equal_but(a, b, names) -> bool:
+def _equal_but(a, b, names) -> bool:
     import dataclasses
 
     return dataclasses.replace(a, **{n: getattr(b, n) for n in names}) == b

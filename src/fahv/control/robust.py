@@ -26,7 +26,6 @@ residual, learned by the observer) and theta_q.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -655,8 +654,7 @@ class RobustController(ControllerBlock):
         s = self.settings
         if self.exact_altitude_design or not s.exact_altitude.applies_to(profile.sensors.h):
             return self
-        block = RobustController(dataclasses.replace(
-            s, observer=s.exact_altitude.observer_for(s.observer)))
+        block = RobustController(s.exact_altitude_settings())
         block.exact_altitude_design = True
         return block
 

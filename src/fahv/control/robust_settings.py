@@ -390,6 +390,10 @@ class RobustSettings(TomlConfig):
                 "'observer.initial_altitude'", "'exact_altitude.initial_altitude'").replace(
                 "'observer.altitude_noise'", "'exact_altitude.altitude_noise'")) from None
 
+    def exact_altitude_settings(self) -> RobustSettings:
+        """These settings with the exact-altitude observer (R3c) in place of the observer's."""
+        return dataclasses.replace(self, observer=self.exact_altitude.observer_for(self.observer))
+
 
 def load_robust(spec: str | Path = "robust") -> RobustSettings:
     """A shipped robust preset by name (:data:`ROBUST_PRESETS`) or settings from a TOML file.
